@@ -1,0 +1,25 @@
+"""xec_nlp: adhesion of soft gel microspheres (TEA and XEC models) as CasADi NLPs.
+
+Quickstart::
+
+    import xec_nlp
+    sol = xec_nlp.solve_xec(k=1.0, w=1.95)      # b = 3k, s = 1, n = 200
+    sol.h, sol.R, sol.contact_radius, sol.energy
+
+Modules, one room each: :mod:`~xec_nlp.params` (parameters, units),
+:mod:`~xec_nlp.geometry`, :mod:`~xec_nlp.energy`, :mod:`~xec_nlp.problems`
+(NLP assembly), :mod:`~xec_nlp.solver` (IPOPT), :mod:`~xec_nlp.solution`,
+:mod:`~xec_nlp.continuation` (sweeps in k), :mod:`~xec_nlp.reference`
+(independent continuum solution), :mod:`~xec_nlp.plotting` (figures).
+"""
+
+from .params import Params, Units, b_over_k_from_poisson
+from .solution import Solution, SolverError
+from .solver import TEAModel, XECModel, solve_tea, solve_xec
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
+    "TEAModel", "XECModel", "solve_tea", "solve_xec", "__version__",
+]

@@ -1,0 +1,190 @@
+"""Material parameters of the model: validation and physical units.
+
+Room: *problem parameters*. Nothing here knows about CasADi or IPOPT.
+
+The paper's scaling (Materials and Methods of the source paper) uses a
+pressure scale ``kappa`` with ``kappa * R0 = gamma``, so that
+
+========  ===========================  =====================================
+symbol    dimensionless                physical meaning
+========  ===========================  =====================================
+``k``     ``K R0 / gamma``             rigidity ``K = 4E / (3 (1 - nu^2))``
+``b``     ``B R0 / gamma``             bulk modulus of the gel network
+``s``     ``1``                        surface tension ``gamma``
+``w``     ``W / gamma``                adhesion energy ``W``
+========  ===========================  =====================================
+
+Lengths are in units of the undeformed sphere radius ``R0`` and energies in
+units of ``gamma R0^2``.  The bulk modulus follows the paper,
+``B = (1 - nu^2) K / (4 (1 - 2 nu))``, so ``b / k = (1 - nu^2) / (4 (1 - 2 nu))``.
+The paper's figures use ``b / k = 3``; note that its quoted Poisson ratio
+``nu = 0.48`` in that formula gives ``b / k = 4.81`` instead.  The default here
+is the figures' ``b = 3 k``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+DEFAULT_B_OVER_K = 3.0
+
+
+def _finite(name: str, value, allow_inf: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if math.isnan(value):
+        raise ValueError(f"{name} is NaN; it must be a real number")
+    if math.isinf(value) and not (allow_inf and value > 0):
+        raise ValueError(f"{name} = {value} is not allowed; it must be finite")
+    return value
+
+
+def b_over_k_from_poisson(nu: float) -> float:
+    """Ratio ``b / k = (1 - nu^2) / (4 (1 - 2 nu))`` of the paper, for ``-1 < nu < 0.5``."""
+    nu = _finite("nu", nu)
+    if not -1.0 < nu < 0.5:
+        raise ValueError(f"Poisson ratio nu = {nu} must lie in (-1, 0.5); nu -> 0.5 means b = inf")
+    return (1.0 - nu**2) / (4.0 * (1.0 - 2.0 * nu))
+
+
+@dataclass(frozen=True)
+class Params:
+    """Dimensionless material parameters ``(k, w, s, b)``.
+
+    Parameters
+    ----------
+    k : float
+        Rigidity ``K R0 / gamma`` (> 0).
+    w : float
+        Adhesion energy ``W / gamma`` (0 < w < 2 s).
+    s : float, default 1
+        Surface tension (> 0); 1 in the paper's scaling.
+    b : float or None, default None
+        Bulk modulus of the gel network (>= 0, may be ``inf`` for an
+        incompressible network, which forbids a fluid foot).  ``None`` means
+        ``b = 3 k``, the paper's choice.
+    """
+
+    k: float
+    w: float
+    s: float = 1.0
+    b: float | None = None
+
+    def __post_init__(self):
+        k = _finite("k", self.k)
+        if k <= 0:
+            raise ValueError(f"rigidity k = {k} must be > 0 (valid range 0 < k < inf)")
+        s = _finite("s", self.s)
+        if s <= 0:
+            raise ValueError(f"surface tension s = {s} must be > 0")
+        w = _finite("w", self.w)
+        if w <= 0:
+            raise ValueError(f"adhesion w = {w} must be > 0 (valid range 0 < w < 2 s = {2 * s})")
+        if w >= 2 * s:
+            raise ValueError(
+                f"adhesion w = {w} must be < 2 s = {2 * s}: for w >= 2 s the free fluid "
+                "wets completely (cos(theta) = w/s - 1 >= 1) and spreads without bound, "
+                "so there is no equilibrium"
+            )
+        b = DEFAULT_B_OVER_K * k if self.b is None else _finite("b", self.b, allow_inf=True)
+        if b < 0:
+            raise ValueError(f"bulk modulus b = {b} must be >= 0 (inf allowed: no foot)")
+        object.__setattr__(self, "k", k)
+        object.__setattr__(self, "w", w)
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "b", b)
+
+    @property
+    def incompressible(self) -> bool:
+        """True when ``b = inf``: no fluid can leave the network (the TEA model)."""
+        return math.isinf(self.b)
+
+    @property
+    def young_angle(self) -> float:
+        """Young–Dupré contact angle of the free fluid [rad], ``cos = w/s - 1``."""
+        return math.acos(self.w / self.s - 1.0)
+
+    def as_vector(self) -> list[float]:
+        """``[k, w, s, b]``: the order of the NLP parameter vector ``p``."""
+        return [self.k, self.w, self.s, self.b]
+
+    @classmethod
+    def from_physical(cls, *, R0, gamma, W, K=None, E=None, nu=None, B=None) -> "Params":
+        """Build dimensionless parameters from physical ones (SI units).
+
+        Parameters
+        ----------
+        R0 : float
+            Undeformed sphere radius [m].
+        gamma : float
+            Surface tension [N/m].
+        W : float
+            Adhesion energy (work of adhesion) [N/m].
+        K : float, optional
+            Rigidity [Pa].  Give either ``K`` or ``E`` (with ``nu``).
+        E : float, optional
+            Young's modulus [Pa]; ``K = 4 E / (3 (1 - nu^2))``.
+        nu : float, optional
+            Poisson ratio; sets ``B`` by the paper's formula when ``B`` is not given.
+        B : float, optional
+            Bulk modulus [Pa]; default from ``nu``, else ``3 K``.
+        """
+        R0 = _finite("R0", R0)
+        gamma = _finite("gamma", gamma)
+        W = _finite("W", W)
+        for name, v in (("R0", R0), ("gamma", gamma), ("W", W)):
+            if v <= 0:
+                raise ValueError(f"{name} = {v} must be > 0")
+        if (K is None) == (E is None):
+            raise ValueError("give exactly one of K (rigidity, Pa) or E (Young's modulus, Pa)")
+        if E is not None:
+            if nu is None:
+                raise ValueError("E needs nu: K = 4 E / (3 (1 - nu^2))")
+            E = _finite("E", E)
+            if E <= 0:
+                raise ValueError(f"E = {E} must be > 0")
+            K = 4.0 * E / (3.0 * (1.0 - _finite("nu", nu) ** 2))
+        K = _finite("K", K)
+        if K <= 0:
+            raise ValueError(f"K = {K} must be > 0")
+        if B is None:
+            B = K * (b_over_k_from_poisson(nu) if nu is not None else DEFAULT_B_OVER_K)
+        kappa = gamma / R0
+        return cls(k=K / kappa, w=W / gamma, s=1.0, b=_finite("B", B, allow_inf=True) / kappa)
+
+
+@dataclass(frozen=True)
+class Units:
+    """Physical units for converting dimensionless results back.
+
+    ``length`` is ``R0`` [m], ``energy`` is ``gamma R0^2`` [J] and ``pressure`` is
+    ``gamma / R0`` [Pa].
+    """
+
+    R0: float
+    gamma: float
+
+    def __post_init__(self):
+        for name in ("R0", "gamma"):
+            v = _finite(name, getattr(self, name))
+            if v <= 0:
+                raise ValueError(f"{name} = {v} must be > 0")
+
+    @property
+    def length(self) -> float:
+        return self.R0
+
+    @property
+    def energy(self) -> float:
+        return self.gamma * self.R0**2
+
+    @property
+    def pressure(self) -> float:
+        return self.gamma / self.R0
+
+    @property
+    def volume(self) -> float:
+        return self.R0**3

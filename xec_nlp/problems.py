@@ -1,0 +1,330 @@
+"""Assembly of the TEA and XEC nonlinear programs.
+
+Room: *problem*.  This module turns parameters, geometry and energy into a
+symbolic NLP (decision vector ``x``, parameters ``p``, objective ``f``,
+constraints ``g`` and their bounds), builds initial guesses and maps a
+solution from one mesh to another.  It never calls IPOPT.
+
+XEC discretisation (``n`` segments, vertices ``i = 0 .. n``)
+--------------------------------------------------------------
+Decision variables, all CasADi symbols:
+
+* ``rho_0 .. rho_{n-1}`` and ``z_1 .. z_{n-1}``: the profile vertices.  The
+  contact vertex has ``z_0 = 0`` and the top vertex is ``(0, h)``, so neither
+  is a variable (a top vertex with its own exclusion constraint would be
+  identically active, parallel to ``z_n = h``, and break LICQ).
+* ``h`` (cap height), ``R`` (cap radius), ``a`` (cap contact radius, with
+  ``a^2 = 2 R h - h^2`` as a constraint: the Hertz term ``a^5`` is then a
+  polynomial, where ``(2 R h - h^2)^{5/2}`` is NaN for any iterate with
+  ``h > 2 R``) and ``dV`` (foot volume).
+
+Constraints:
+
+* total volume ``= 4 pi / 3``;
+* foot volume: ``pi h^2 (3R - h) / 3 + dV = 4 pi / 3``;
+* ``a^2 = 2 R h - h^2``;
+* consecutive segments have the lengths the mesh prescribes (uniform by
+  default, ``l_i / f_i = l_{i+1} / f_{i+1}``): this removes the sliding of
+  vertices along the profile, an exact degeneracy of the continuum problem,
+  keeps every segment short and forbids needles on the axis;
+* exclusion at every free vertex, ``|X_i - X0|^2 >= R^2``;
+* ``z_{i+1} >= z_i``: the paper's profile is a graph ``rho(z)``.  This also
+  removes the spurious branch ``h -> 0`` in which the profile dives back down
+  to a vanishing cap on the axis.
+
+Area and volume are curvature-corrected (:func:`geometry.corrected_area_terms`):
+each segment stands for the circular arc through its ends with the Menger
+curvature of its vertices.  A profile lying on the cap therefore has the cap's
+area and volume to ``O(l^4)``, so the arcs between vertices lie on the sphere
+(no chord cuts into the cap) and the TEA state is feasible for XEC up to
+``O(l^4)``: a plain polyline would miss the cap's volume by ``O(l^2)``, which a
+large bulk modulus turns into a large spurious energy.
+
+With ``b = inf`` there is no foot: the XEC problem *is* the TEA problem, and
+:func:`tea_problem` is used (no profile, no ``dV``, no bulk term).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import energy, geometry
+from .geometry import SPHERE_VOLUME
+
+MIN_SEGMENTS = 8
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each named block sits in ``x`` and ``g``: the part of an NLP that
+    needs no symbols (reading solutions, moving them between meshes).
+
+    Attributes
+    ----------
+    kind : str
+        ``"tea"`` or ``"xec"``.
+    n : int
+        Profile segments.
+    blocks, g_blocks : dict of str -> slice
+        Variable and constraint blocks.
+    fractions : numpy.ndarray or None
+        Segment length fractions of an XEC mesh.
+    grading : float
+        The mesh grading that made ``fractions``.
+    """
+
+    kind: str
+    n: int
+    blocks: dict
+    g_blocks: dict
+    fractions: np.ndarray | None = None
+    grading: float = 0.0
+
+    @property
+    def nx(self) -> int:
+        return max(sl.stop for sl in self.blocks.values())
+
+    @property
+    def ng(self) -> int:
+        return max(sl.stop for sl in self.g_blocks.values())
+
+    def scalar(self, xval, name) -> float:
+        return float(np.asarray(xval).ravel()[self.blocks[name]][0])
+
+    def profile(self, xval) -> np.ndarray:
+        """Profile ``(n + 1, 2)`` of ``(rho, z)`` from a solution vector."""
+        xval = np.asarray(xval, dtype=float).ravel()
+        h = self.scalar(xval, "h")
+        if self.kind == "tea":
+            return geometry.cap_profile(h, self.scalar(xval, "R"), self.n)
+        rho = np.append(xval[self.blocks["rho"]], 0.0)
+        z = np.concatenate([[0.0], xval[self.blocks["z"]], [h]])
+        return np.column_stack([rho, z])
+
+
+def _blocks(sizes):
+    blocks, start = {}, 0
+    for name, size in sizes:
+        blocks[name] = slice(start, start + size)
+        start += size
+    return blocks
+
+
+def tea_layout(n_profile: int = 200) -> Layout:
+    return Layout("tea", int(n_profile), _blocks([("h", 1), ("R", 1), ("a", 1)]),
+                  _blocks([("volume", 1), ("cap", 1)]))
+
+
+XEC_CONSTRAINTS = ("volume", "foot", "cap", "segments", "exclusion", "monotone")
+XEC_INEQUALITIES = ("exclusion", "monotone")
+
+
+def xec_layout(n: int, grading: float = 0.0) -> Layout:
+    """Layout of the XEC problem with ``n`` segments (validates ``n`` and ``grading``)."""
+    frac = mesh_fractions(n, grading)
+    n = int(n)
+    blocks = _blocks([("rho", n), ("z", n - 1), ("h", 1), ("R", 1), ("a", 1), ("dV", 1)])
+    sizes = {"volume": 1, "foot": 1, "cap": 1, "segments": n - 1, "exclusion": n, "monotone": n}
+    return Layout("xec", n, blocks, _blocks([(name, sizes[name]) for name in XEC_CONSTRAINTS]),
+                  frac, float(grading))
+
+
+@dataclass
+class NLP:
+    """A symbolic NLP with its bounds and its :class:`Layout`.
+
+    Attributes
+    ----------
+    layout : Layout
+        Block positions (``nlp.blocks``, ``nlp.profile(x)`` ... delegate to it).
+    x, p, f, g : casadi.SX
+        Decision vector, parameter vector, objective and constraints.
+    lbx, ubx, lbg, ubg : numpy.ndarray
+        Bounds.
+    param_names : tuple of str
+        Names of the entries of ``p``.
+    terms : casadi.Function
+        ``(x, p) -> (hertz, bulk, surface, adhesion)``.
+    """
+
+    layout: Layout
+    x: ca.SX
+    p: ca.SX
+    f: ca.SX
+    g: ca.SX
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    param_names: tuple
+    terms: ca.Function
+
+    def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
+        if name == "layout":
+            raise AttributeError(name)
+        return getattr(self.layout, name)
+
+
+def _bounds(layout, lower, upper):
+    lbx = np.full(layout.nx, -np.inf)
+    ubx = np.full(layout.nx, np.inf)
+    for name, sl in layout.blocks.items():
+        lbx[sl] = lower.get(name, -np.inf)
+        ubx[sl] = upper.get(name, np.inf)
+    return lbx, ubx
+
+
+def tea_problem(n_profile: int = 200) -> NLP:
+    """The TEA model: a spherical cap ``(h, R)`` of the undeformed volume.
+
+    ``n_profile`` only sets how many points of the cap outline a solution
+    reports; it does not enter the NLP (three variables, two constraints).
+    """
+    layout = tea_layout(n_profile)
+    h, R, a = ca.SX.sym("h"), ca.SX.sym("R"), ca.SX.sym("a")
+    k, w, s = ca.SX.sym("k"), ca.SX.sym("w"), ca.SX.sym("s")
+    x = ca.vertcat(h, R, a)
+    p = ca.vertcat(k, w, s)
+    terms = [
+        energy.hertz(k, a),
+        ca.SX(0.0),
+        energy.surface(s, geometry.cap_lateral_area(h, R), a**2),
+        energy.adhesion(w, a**2),
+    ]
+    g = ca.vertcat(
+        geometry.cap_volume(h, R) / SPHERE_VOLUME - 1.0,
+        a**2 - geometry.cap_contact_radius_sq(h, R),
+    )
+    lbx, ubx = _bounds(layout, {"h": 0.0, "R": 0.0, "a": 0.0}, {"h": 2.0})
+    return NLP(
+        layout=layout, x=x, p=p, f=terms[0] + terms[2] + terms[3], g=g,
+        lbx=lbx, ubx=ubx, lbg=np.zeros(2), ubg=np.zeros(2), param_names=("k", "w", "s"),
+        terms=ca.Function("tea_terms", [x, p], terms, ["x", "p"], list(energy.TERMS)),
+    )
+
+
+def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:
+    """Fixed fractions ``f_i`` of the profile length per segment (sum 1).
+
+    ``grading = 0`` is a uniform mesh.  ``grading = g > 0`` makes segments near the
+    contact line (the foot) shorter: ``f_i`` grows linearly from ``1`` to ``1 + g``
+    (relative) from the contact line to the top.
+    """
+    if int(n) != n or n < MIN_SEGMENTS:
+        raise ValueError(f"n = {n} profile segments: use a whole number n >= {MIN_SEGMENTS}")
+    if not (np.isfinite(grading) and 0.0 <= grading <= 20.0):
+        raise ValueError(f"grading = {grading} must lie in [0, 20]")
+    n = int(n)
+    weights = 1.0 + grading * (np.arange(n) + 0.5) / n
+    return weights / weights.sum()
+
+
+def xec_problem(n: int = 200, grading: float = 0.0) -> NLP:
+    """The XEC model discretised with ``n`` profile segments (see module docs)."""
+    layout = xec_layout(n, grading)
+    n, frac = layout.n, layout.fractions
+    rho_free = ca.SX.sym("rho", n)
+    z_free = ca.SX.sym("z", n - 1)
+    h, R, a, dV = (ca.SX.sym(name) for name in ("h", "R", "a", "dV"))
+    k, w, s, b = (ca.SX.sym(name) for name in ("k", "w", "s", "b"))
+
+    rho = ca.vertcat(rho_free, 0.0)
+    z = ca.vertcat(0.0, z_free, h)
+    rho0_sq = rho[0] ** 2
+    free_area = 2.0 * math.pi * ca.sum1(geometry.corrected_area_terms(rho, z))
+    terms = [
+        energy.hertz(k, a),
+        energy.bulk(b, dV),
+        energy.surface(s, free_area, rho0_sq),
+        energy.adhesion(w, rho0_sq),
+    ]
+    volume = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z))
+    # segment lengths relative to their mesh fraction; times n for an O(1) Jacobian
+    rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * frac)) ** 2)
+    c = geometry.cap_center_height(h, R)
+    g = {
+        "volume": volume / SPHERE_VOLUME - 1.0,
+        "foot": (geometry.cap_volume(h, R) + dV) / SPHERE_VOLUME - 1.0,
+        "cap": a**2 - geometry.cap_contact_radius_sq(h, R),
+        "segments": n * (rel_sq[1:] - rel_sq[:-1]),
+        "exclusion": rho_free**2 + (z[:-1] - c) ** 2 - R**2,
+        "monotone": z[1:] - z[:-1],
+    }
+    ubg = np.zeros(layout.ng)
+    for name in XEC_INEQUALITIES:
+        ubg[layout.g_blocks[name]] = np.inf
+    x = ca.vertcat(rho_free, z_free, h, R, a, dV)
+    p = ca.vertcat(k, w, s, b)
+    lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {})
+    return NLP(
+        layout=layout, x=x, p=p, f=terms[0] + terms[1] + terms[2] + terms[3],
+        g=ca.vertcat(*[g[name] for name in XEC_CONSTRAINTS]),
+        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
+        terms=ca.Function("xec_terms", [x, p], terms, ["x", "p"], list(energy.TERMS)),
+    )
+
+
+def _pack_xec(layout: Layout, rho, z, h, R, a, dV) -> np.ndarray:
+    x = np.zeros(layout.nx)
+    x[layout.blocks["rho"]] = rho[:-1]
+    x[layout.blocks["z"]] = z[1:-1]
+    for name, value in (("h", h), ("R", R), ("a", a), ("dV", dV)):
+        x[layout.blocks[name]] = value
+    return x
+
+
+def _node_positions(fractions) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(fractions)])
+
+
+def _lay_on_sphere(rho, z, h, R):
+    """Push vertices that lie inside the cap's sphere radially onto it."""
+    c = h - R
+    r = np.hypot(rho, z - c)
+    scale = np.maximum(R / np.maximum(r, 1e-300), 1.0)
+    scale[-1] = 1.0
+    rho, z = rho * scale, c + (z - c) * scale
+    z[0], z[-1], rho[-1] = 0.0, h, 0.0
+    return rho, np.maximum.accumulate(np.clip(z, 0.0, h))
+
+
+def xec_guess_from_cap(layout: Layout, h: float, R: float) -> np.ndarray:
+    """Initial XEC vector: the profile laid on the cap ``(h, R)`` at the mesh
+    fractions, no foot."""
+    phi = geometry.macro_contact_angle(h, R) * (1.0 - _node_positions(layout.fractions))
+    c = h - R
+    rho, z = _lay_on_sphere(R * np.sin(phi), c + R * np.cos(phi), h, R)
+    a = math.sqrt(max(geometry.cap_contact_radius_sq(h, R), 0.0))
+    return _pack_xec(layout, rho, z, h, R, a, 0.0)
+
+
+def xec_transfer(coarse: Layout, x_coarse, lam_g_coarse, fine: Layout):
+    """Map a solution of one XEC mesh onto another (mesh sequencing).
+
+    Vertices are interpolated along the profile at the fine mesh's node
+    positions and laid back onto the cap where interpolation cut inside it.
+    Multipliers of the scalar constraints carry over; exclusion multipliers
+    (forces per vertex) are interpolated and rescaled by the segment count.
+
+    Returns
+    -------
+    x0, lam_g0 : numpy.ndarray
+        Primal and constraint-multiplier guesses for ``fine``.
+    """
+    x_coarse = np.asarray(x_coarse, dtype=float).ravel()
+    lam_g_coarse = np.asarray(lam_g_coarse, dtype=float).ravel()
+    prof = coarse.profile(x_coarse)
+    s_c, s_f = _node_positions(coarse.fractions), _node_positions(fine.fractions)
+    h, R, a, dV = (coarse.scalar(x_coarse, name) for name in ("h", "R", "a", "dV"))
+    rho, z = _lay_on_sphere(np.interp(s_f, s_c, prof[:, 0]), np.interp(s_f, s_c, prof[:, 1]), h, R)
+    x0 = _pack_xec(fine, rho, z, h, R, a, dV)
+    lam = np.zeros(fine.ng)
+    for name in ("volume", "foot", "cap"):
+        lam[fine.g_blocks[name]] = lam_g_coarse[coarse.g_blocks[name]]
+    ex_c = lam_g_coarse[coarse.g_blocks["exclusion"]]
+    lam[fine.g_blocks["exclusion"]] = np.interp(s_f[:-1], s_c[:-1], ex_c) * coarse.n / fine.n
+    return x0, lam

@@ -1,0 +1,164 @@
+"""The result of one solve, and the error raised when a solve fails.
+
+Room: *results*.  A :class:`Solution` is plain data (floats and NumPy arrays)
+with scipy-like aliases (``x``, ``fun``, ``success``, ``status``,
+``message``, ``nit``); it can be turned into a table row or into physical
+units.  Nothing here builds or runs a solver.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import Params, Units
+
+# columns of a table row, in order (see Solution.as_row)
+ROW_FIELDS = (
+    "model", "k", "w", "s", "b", "n", "h", "R", "a", "contact_radius", "foot_volume",
+    "hertz", "bulk", "surface", "adhesion", "energy", "contact_angle_macro",
+    "contact_angle_micro", "laplace_pressure", "iterations", "wall_time", "success", "status",
+)
+
+
+@dataclass
+class Solution:
+    """Equilibrium of one model at one parameter set (dimensionless units).
+
+    Attributes
+    ----------
+    model : str
+        ``"tea"`` or ``"xec"``.
+    params : Params
+        The ``(k, w, s, b)`` it was solved for.
+    n : int
+        Number of profile segments (for TEA: points of the reported outline).
+    h, R, a : float
+        Cap height, cap radius and cap contact radius ``a = sqrt(2 R h - h^2)``
+        [R0].
+    contact_radius : float
+        Radius ``rho(0)`` of the whole wetted disc, foot included [R0].
+    foot_volume : float
+        Volume ``dV`` of fluid expelled into the foot [R0^3].
+    energy : float
+        Total energy ``U`` [gamma R0^2].
+    terms : dict
+        ``"hertz"``, ``"bulk"``, ``"surface"``, ``"adhesion"`` [gamma R0^2].
+    profile : numpy.ndarray
+        ``(n + 1, 2)`` array of ``(rho, z)`` from the contact line to the top.
+    laplace_pressure : float
+        Multiplier of the total-volume constraint, ``-dU/dV`` [gamma / R0].
+    contact_angle_macro, contact_angle_micro : float
+        Angle [rad] where the cap's sphere meets the substrate, and angle of
+        the free surface at the contact line (Young's angle when a foot forms).
+    success, status, iterations, wall_time
+        Solver outcome: IPOPT's return status, its iteration count (all
+        stages of the solve) and the wall time [s] of the whole solve.
+    x, lam_g, lam_x : numpy.ndarray
+        Primal vector and multipliers, reused as a warm start.
+    """
+
+    model: str
+    params: Params
+    n: int
+    h: float
+    R: float
+    a: float
+    contact_radius: float
+    foot_volume: float
+    energy: float
+    terms: dict
+    profile: np.ndarray
+    laplace_pressure: float
+    contact_angle_macro: float
+    contact_angle_micro: float
+    success: bool
+    status: str
+    iterations: int
+    wall_time: float
+    x: np.ndarray = field(repr=False)
+    lam_g: np.ndarray = field(repr=False)
+    lam_x: np.ndarray = field(repr=False)
+    grading: float = 0.0
+
+    # scipy.optimize.OptimizeResult-style aliases
+    @property
+    def fun(self) -> float:
+        return self.energy
+
+    @property
+    def nit(self) -> int:
+        return self.iterations
+
+    @property
+    def message(self) -> str:
+        return self.status
+
+    @property
+    def cap_height(self) -> float:
+        return self.h
+
+    @property
+    def cap_radius(self) -> float:
+        return self.R
+
+    def as_row(self) -> dict:
+        """A flat dict with the columns of :data:`ROW_FIELDS` (angles in degrees)."""
+        p = self.params
+        row = {"model": self.model, "k": p.k, "w": p.w, "s": p.s, "b": p.b, "n": self.n,
+               "h": self.h, "R": self.R, "a": self.a, "contact_radius": self.contact_radius,
+               "foot_volume": self.foot_volume, **self.terms, "energy": self.energy,
+               "contact_angle_macro": math.degrees(self.contact_angle_macro),
+               "contact_angle_micro": math.degrees(self.contact_angle_micro),
+               "laplace_pressure": self.laplace_pressure, "iterations": self.iterations,
+               "wall_time": self.wall_time, "success": self.success, "status": self.status}
+        return {key: row[key] for key in ROW_FIELDS}
+
+    def to_physical(self, R0: float, gamma: float) -> dict:
+        """Lengths [m], volumes [m^3], energies [J] and pressure [Pa] of this solution.
+
+        Parameters
+        ----------
+        R0 : float
+            Undeformed sphere radius [m].
+        gamma : float
+            Surface tension [N/m] (the paper's scaling, ``s = 1``).
+        """
+        u = Units(R0=R0, gamma=gamma)
+        out = {name: getattr(self, name) * u.length
+               for name in ("h", "R", "a", "contact_radius")}
+        out["foot_volume"] = self.foot_volume * u.volume
+        out["energy"] = self.energy * u.energy
+        out.update({name: value * u.energy for name, value in self.terms.items()})
+        out["laplace_pressure"] = self.laplace_pressure * u.pressure
+        out["profile"] = self.profile * u.length
+        return out
+
+
+class SolverError(RuntimeError):
+    """IPOPT did not converge.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status (for example ``"Maximum_Iterations_Exceeded"``).
+    iterations : int
+        Iterations spent.
+    solution : Solution
+        The last iterate, with ``success=False``.
+    """
+
+    def __init__(self, solution: Solution):
+        self.status = solution.status
+        self.iterations = solution.iterations
+        self.solution = solution
+        p = solution.params
+        super().__init__(
+            f"{solution.model.upper()} solve failed at k={p.k:g}, w={p.w:g}, s={p.s:g}, "
+            f"b={p.b:g}, n={solution.n}: IPOPT status {solution.status} after "
+            f"{solution.iterations} iterations (last iterate: h={solution.h:.6g}, "
+            f"R={solution.R:.6g}, U={solution.energy:.8g}); pass raise_on_failure=False "
+            "to get the unconverged Solution instead"
+        )

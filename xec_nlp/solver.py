@@ -1,0 +1,298 @@
+"""IPOPT solvers for the TEA and XEC problems: build once, solve many times.
+
+Room: *solver*.  A model object compiles its NLP and ``nlpsol`` once (lazily,
+on first use) and re-solves it with new parameter values passed as ``p``;
+only a change of structure (mesh size, grading, options) builds anew.
+
+The default XEC start is *mesh sequencing*: the TEA cap is solved first
+(three variables), the XEC problem is solved cold on a coarse mesh from that
+cap, and the coarse solution (primal values and multipliers) is interpolated
+onto the requested mesh, where IPOPT finishes from a warm start.  A cold start
+of a fine mesh from the cap spends its first iterations with hundreds of
+nearly active exclusion constraints and heavy inertia regularisation (MUMPS
+then slows down by orders of magnitude); the coarse stage takes those
+iterations where they are cheap.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from . import geometry, problems
+from .geometry import SPHERE_VOLUME
+from .params import Params
+from .solution import Solution, SolverError
+
+#: IPOPT options of a cold solve.  A small initial barrier parameter and bound
+#: push matter: the start lies on hundreds of exclusion constraints.
+COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
+                "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8}
+#: Extra IPOPT options of a warm-started solve (primal and dual start).
+WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7,
+                "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+                "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                "warm_start_slack_bound_frac": 1e-9}
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def _ipopt_options(base: dict, user: dict) -> dict:
+    opts = dict(base)
+    for key, value in user.items():
+        opts[key[len("ipopt."):] if key.startswith("ipopt.") else key] = value
+    return opts
+
+
+class CompiledNLP:
+    """An :class:`~xec_nlp.problems.NLP` with its IPOPT ``nlpsol``, built once."""
+
+    def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str):
+        self.nlp = nlp
+        self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g},
+                                {"print_time": False, "ipopt": ipopt_options})
+
+    def run(self, x0, p, lam_g0=None, lam_x0=None) -> dict:
+        """Solve once; returns primal, multipliers and IPOPT's outcome."""
+        nlp = self.nlp
+        args = {"x0": x0, "p": p, "lbx": nlp.lbx, "ubx": nlp.ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
+        if lam_g0 is not None:
+            args["lam_g0"] = lam_g0
+        if lam_x0 is not None:
+            args["lam_x0"] = lam_x0
+        res = self.solver(**args)
+        stats = self.solver.stats()
+        out = {key: np.asarray(res[key], dtype=float).ravel() for key in ("x", "lam_g", "lam_x")}
+        out["f"] = float(res["f"])
+        status = stats.get("return_status", "unknown")
+        finite = np.isfinite(out["f"]) and np.all(np.isfinite(out["x"]))
+        out["status"] = status if finite else "NaN_in_result"
+        out["success"] = bool(status in SUCCESS_STATUSES and finite)
+        out["iterations"] = int(stats.get("iter_count", 0))
+        return out
+
+
+def _micro_angle(profile: np.ndarray) -> float:
+    """Angle of the free surface at the contact line [rad], from the first
+    segment's arc (chord angle plus half its turning)."""
+    rho, z = profile[:, 0], profile[:, 1]
+    kappa0 = float(geometry.vertex_curvatures(rho[:3], z[:3])[0]) if len(rho) > 2 else 0.0
+    (r0, z0), (r1, z1) = profile[0], profile[1]
+    return float(np.arctan2(z1 - z0, r0 - r1) + 0.5 * kappa0 * math.hypot(r1 - r0, z1 - z0))
+
+
+def _solution(model, params, compiled, res, n, wall_time, iterations, profile=None):
+    nlp = compiled.nlp
+    x, p = res["x"], _param_vector(nlp, params)
+    terms = {name: float(v) for name, v in zip(
+        ("hertz", "bulk", "surface", "adhesion"), nlp.terms(x, p))}
+    h, R, a = (nlp.scalar(x, name) for name in ("h", "R", "a"))
+    if profile is None:
+        profile = nlp.profile(x)
+    macro = geometry.macro_contact_angle(h, R)
+    is_xec = nlp.kind == "xec"
+    return Solution(
+        model=model, params=params, n=n, h=h, R=R, a=a,
+        contact_radius=float(profile[0, 0]) if is_xec else a,
+        foot_volume=nlp.scalar(x, "dV") if is_xec else 0.0,
+        energy=res["f"], terms=terms, profile=profile,
+        laplace_pressure=-float(res["lam_g"][nlp.g_blocks["volume"]][0]) / SPHERE_VOLUME,
+        contact_angle_macro=macro,
+        contact_angle_micro=_micro_angle(profile) if is_xec else macro,
+        success=res["success"], status=res["status"], iterations=iterations,
+        wall_time=wall_time, x=x, lam_g=res["lam_g"], lam_x=res["lam_x"],
+        grading=nlp.layout.grading,
+    )
+
+
+def _param_vector(nlp, params: Params):
+    return [getattr(params, name) for name in nlp.param_names]
+
+
+def _finish(sol: Solution, raise_on_failure: bool) -> Solution:
+    if not sol.success and raise_on_failure:
+        raise SolverError(sol)
+    return sol
+
+
+def _tea_energy_on_manifold(h, k, w, s):
+    """TEA energy with ``R`` eliminated by the volume constraint (NumPy)."""
+    R = geometry.tea_radius(h)
+    a_sq = np.maximum(geometry.cap_contact_radius_sq(h, R), 0.0)
+    return k / 15.0 * a_sq**2.5 + s * np.pi * (2 * R * h + a_sq - 4.0) - w * np.pi * a_sq
+
+
+class TEAModel:
+    """The TEA model (spherical cap of fixed volume), solved by IPOPT.
+
+    Parameters
+    ----------
+    n_profile : int
+        Points (minus one) of the cap outline reported in ``Solution.profile``.
+    **options
+        IPOPT options overriding :data:`COLD_OPTIONS`.
+    """
+
+    def __init__(self, n_profile: int = 200, **options):
+        self.n = int(n_profile)
+        self.options = options
+
+    @functools.cached_property
+    def compiled(self) -> CompiledNLP:
+        return CompiledNLP(problems.tea_problem(self.n), _ipopt_options(COLD_OPTIONS, self.options), "tea")
+
+    def solve(self, k, w, s=1.0, *, raise_on_failure=True) -> Solution:
+        """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`."""
+        params = Params(k=k, w=w, s=s, b=math.inf)
+        compiled = self.compiled  # build (once) outside the timed region
+        t0 = time.perf_counter()
+        # global start: the best of a grid of h on the volume manifold
+        grid = np.linspace(1e-3, 2.0, 400)
+        with np.errstate(over="ignore", invalid="ignore"):
+            energies = _tea_energy_on_manifold(grid, params.k, params.w, params.s)
+        h0 = float(grid[np.nanargmin(energies)])
+        R0 = geometry.tea_radius(h0)
+        x0 = [h0, R0, math.sqrt(max(geometry.cap_contact_radius_sq(h0, R0), 0.0))]
+        res = compiled.run(x0, _param_vector(compiled.nlp, params))
+        sol = _solution("tea", params, compiled, res, self.n, time.perf_counter() - t0,
+                        res["iterations"])
+        return _finish(sol, raise_on_failure)
+
+
+class XECModel:
+    """The XEC model on a mesh of ``n`` profile segments, solved by IPOPT.
+
+    The NLP and its solvers are built on first use and reused for every
+    parameter set.
+
+    Parameters
+    ----------
+    n : int
+        Number of profile segments (>= 8).
+    grading : float
+        Mesh grading, see :func:`xec_nlp.problems.mesh_fractions` (0: uniform).
+    coarse_n : int
+        Mesh of the cold first stage (see module docs).
+    **options
+        IPOPT options, applied to every stage.
+    """
+
+    def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32, **options):
+        problems.mesh_fractions(int(n), grading)  # validates n and grading early
+        if int(coarse_n) < problems.MIN_SEGMENTS:
+            raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
+        self.n = int(n)
+        self.grading = float(grading)
+        self.coarse_n = min(int(coarse_n), self.n)
+        self.options = options
+        self.tea = TEAModel(self.n)
+
+    @functools.cached_property
+    def _warm(self) -> CompiledNLP:
+        nlp = problems.xec_problem(self.n, self.grading)
+        return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options), "xec_warm")
+
+    @functools.cached_property
+    def _cold(self) -> CompiledNLP:
+        nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0)
+        return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold")
+
+    @property
+    def nlp(self) -> problems.NLP:
+        """The fine-mesh NLP (built on first access)."""
+        return self._warm.nlp
+
+    def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
+              raise_on_failure: bool = True) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)``; see :func:`solve_xec`."""
+        params = Params(k=k, w=w, s=s, b=b)
+        if not params.incompressible:
+            self._warm, self._cold  # build (once) outside the timed region
+        t0 = time.perf_counter()
+        if params.incompressible:
+            return self._solve_incompressible(params, t0, raise_on_failure)
+        p = _param_vector(self.nlp, params)
+        iterations, res = 0, None
+        if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
+            res = self._from_solution(warm_start, p)
+            iterations += res["iterations"]
+        if res is None or not res["success"]:
+            res, its = self._cold_path(params, p)
+            iterations += its
+        sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
+        return _finish(sol, raise_on_failure)
+
+    def _from_solution(self, ws: Solution, p):
+        """Warm solve from a previous XEC solution, transferred if its mesh differs."""
+        if ws.x.size == self.nlp.nx and ws.grading == self.grading:
+            return self._warm.run(ws.x, p, ws.lam_g, ws.lam_x)
+        src = problems.xec_layout(ws.n, ws.grading)
+        x0, lam_g0 = problems.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
+        return self._warm.run(x0, p, lam_g0)
+
+    def _cold_path(self, params: Params, p):
+        tea = self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
+        cold = self._cold
+        res = cold.run(problems.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p)
+        iterations = tea.iterations + res["iterations"]
+        if self.coarse_n == self.n or not res["success"]:
+            if self.coarse_n == self.n:
+                return res, iterations
+            # coarse stage failed: start the fine mesh from the cap itself
+            x0, lam0 = problems.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R), None
+        else:
+            x0, lam0 = problems.xec_transfer(cold.nlp.layout, res["x"], res["lam_g"], self.nlp.layout)
+        fine = self._warm.run(x0, p, lam0)
+        return fine, iterations + fine["iterations"]
+
+    def _solve_incompressible(self, params, t0, raise_on_failure):
+        sol = self.tea.solve(params.k, params.w, params.s, raise_on_failure=raise_on_failure)
+        sol.model, sol.params, sol.wall_time = "xec", params, time.perf_counter() - t0
+        return sol
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_xec(n, grading, options_items):
+    return XECModel(n=n, grading=grading, **dict(options_items))
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_tea(n_profile):
+    return TEAModel(n_profile)
+
+
+def solve_tea(k, w, s=1.0, *, n_profile=200, raise_on_failure=True) -> Solution:
+    """Equilibrium of the TEA model (no foot) at rigidity ``k``, adhesion ``w``,
+    surface tension ``s`` (dimensionless, see :mod:`xec_nlp.params`)."""
+    return _cached_tea(int(n_profile)).solve(k, w, s, raise_on_failure=raise_on_failure)
+
+
+def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
+              raise_on_failure=True, **options) -> Solution:
+    """Equilibrium of the XEC model.
+
+    Parameters
+    ----------
+    k, w, s : float
+        Rigidity, adhesion and surface tension (dimensionless).
+    b : float or None
+        Bulk modulus; ``None`` means ``3 k`` and ``inf`` an incompressible
+        network (no foot: the TEA answer).
+    n : int
+        Profile segments.
+    warm_start : Solution, optional
+        A previous XEC solution (any mesh) to start from, primal and dual.
+    grading : float
+        Mesh grading (0: uniform).
+    raise_on_failure : bool
+        Raise :class:`SolverError` when IPOPT fails (default), else return the
+        last iterate with ``success=False``.
+    **options
+        IPOPT options (for example ``tol=1e-8``).  Models are cached per
+        ``(n, grading, options)``, so repeated calls do not rebuild.
+    """
+    model = _cached_xec(int(n), float(grading), tuple(sorted(options.items())))
+    return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)
