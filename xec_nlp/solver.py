@@ -181,7 +181,7 @@ class XECModel:
     """
 
     def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32, **options):
-        problems.mesh_fractions(int(n), grading)  # validates n and grading early
+        problems.mesh_fractions(n, grading)  # validates n and grading early
         if int(coarse_n) < problems.MIN_SEGMENTS:
             raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
         self.n = int(n)

@@ -1,0 +1,66 @@
+import math
+
+import pytest
+
+import xec_nlp
+from xec_nlp import Params, b_over_k_from_poisson
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(k=0.0, w=1.0), "k = 0.0 must be > 0"),
+    (dict(k=-1.0, w=1.0), "rigidity k"),
+    (dict(k=math.nan, w=1.0), "k is NaN"),
+    (dict(k=math.inf, w=1.0), "must be finite"),
+    (dict(k=1.0, w=0.0), "adhesion w"),
+    (dict(k=1.0, w=2.0), "spreads without bound"),
+    (dict(k=1.0, w=2.5, s=1.0), "< 2 s"),
+    (dict(k=1.0, w=1.0, s=0.0), "surface tension s"),
+    (dict(k=1.0, w=1.0, b=-1.0), "b = -1.0 must be >= 0"),
+    (dict(k=1.0, w=1.0, b=math.nan), "b is NaN"),
+    (dict(k="soft", w=1.0), "k must be a real number"),
+])
+def test_invalid_parameters_name_the_parameter(kwargs, words):
+    with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        Params(**kwargs)
+
+
+def test_defaults_follow_the_paper():
+    p = Params(k=2.0, w=1.95)
+    assert p.s == 1.0 and p.b == 6.0 and not p.incompressible
+    assert Params(k=2.0, w=1.95, b=math.inf).incompressible
+    assert math.degrees(p.young_angle) == pytest.approx(18.1949, abs=1e-3)
+
+
+def test_poisson_ratio_formula():
+    assert b_over_k_from_poisson(0.48) == pytest.approx(0.7696 / 0.16)
+    with pytest.raises(ValueError, match="nu"):
+        b_over_k_from_poisson(0.5)
+
+
+def test_physical_units_round_trip():
+    # K = 1 kPa, R0 = 20 um, gamma = 20 mN/m -> k = K R0 / gamma = 1
+    p = Params.from_physical(K=1e3, R0=20e-6, gamma=0.02, W=0.039, nu=0.48)
+    assert p.k == pytest.approx(1.0)
+    assert p.w == pytest.approx(1.95)
+    assert p.b / p.k == pytest.approx(b_over_k_from_poisson(0.48))
+    E = 3 * (1 - 0.48**2) * 1e3 / 4
+    q = Params.from_physical(E=E, nu=0.48, R0=20e-6, gamma=0.02, W=0.039)
+    assert q.k == pytest.approx(1.0)
+    assert Params.from_physical(K=1e3, R0=20e-6, gamma=0.02, W=0.039).b == pytest.approx(3.0)
+    with pytest.raises(ValueError, match="exactly one of K"):
+        Params.from_physical(R0=1e-5, gamma=0.02, W=0.03)
+
+
+def test_solution_in_physical_units():
+    sol = xec_nlp.solve_tea(1.0, 1.95)
+    phys = sol.to_physical(R0=20e-6, gamma=0.02)
+    assert phys["h"] == pytest.approx(sol.h * 20e-6)
+    assert phys["energy"] == pytest.approx(sol.energy * 0.02 * (20e-6) ** 2)
+    assert phys["profile"].shape == sol.profile.shape
+
+
+def test_mesh_size_is_validated():
+    with pytest.raises(ValueError, match="n >= 8"):
+        xec_nlp.XECModel(n=4)
+    with pytest.raises(ValueError, match="whole number"):
+        xec_nlp.XECModel(n=100.5)

@@ -1,0 +1,131 @@
+"""XEC model: reference values, an independent continuum method, mesh convergence,
+the TEA limit, warm starts and failure reporting."""
+import math
+
+import numpy as np
+import pytest
+
+import xec_nlp
+from xec_nlp.reference import solve_reference
+
+# continuum values agreed by two independent methods (issue #2)
+PUBLISHED = {
+    1.0: dict(energy=-9.6677689, h=0.798332, R=1.89684, contact_radius=2.11304),
+    10.0: dict(energy=-6.437908, h=1.297586, R=1.15688, contact_radius=1.53550),
+}
+
+
+@pytest.fixture(scope="module")
+def model400():
+    return xec_nlp.XECModel(n=400)
+
+
+@pytest.fixture(scope="module")
+def references():
+    return {k: solve_reference(k, 1.95) for k in (1.0, 10.0)}
+
+
+@pytest.mark.parametrize("k", [1.0, 10.0])
+def test_reference_method_reproduces_published_values(references, k):
+    ref, pub = references[k], PUBLISHED[k]
+    assert ref.energy == pytest.approx(pub["energy"], abs=1e-6)
+    for name in ("h", "R", "contact_radius"):
+        assert getattr(ref, name) == pytest.approx(pub[name], abs=1e-5)
+    assert sum(ref.terms.values()) == pytest.approx(ref.energy, abs=1e-12)
+
+
+@pytest.mark.parametrize("k", [1.0, 10.0])
+def test_nlp_at_n400_matches_continuum(model400, references, k):
+    sol = model400.solve(k, 1.95)
+    assert sol.success and sol.n == 400
+    for target in (PUBLISHED[k], vars(references[k])):
+        assert abs(sol.energy - target["energy"]) <= 3e-6 * abs(target["energy"])
+        for name in ("h", "R", "contact_radius"):
+            assert abs(getattr(sol, name) - target[name]) <= 1e-4
+    ref = references[k]
+    assert sol.foot_volume == pytest.approx(ref.foot_volume, abs=1e-4)
+    assert sol.laplace_pressure == pytest.approx(ref.curvature, abs=1e-3)
+    # the foot meets the substrate at Young's angle, cos = w/s - 1
+    assert math.degrees(sol.contact_angle_micro) == pytest.approx(18.1949, abs=0.05)
+
+
+def test_observed_convergence_order(references):
+    ns = np.array([50, 100, 200, 400])
+    for k, ref in references.items():
+        errors = np.array([abs(xec_nlp.solve_xec(k, 1.95, n=int(n)).energy - ref.energy) for n in ns])
+        order = -np.polyfit(np.log(ns), np.log(errors), 1)[0]
+        assert order >= 1.8, (k, errors)
+        assert errors[-1] < errors[0] / 10
+
+
+def test_tea_limit_is_approached_monotonically():
+    k, w = 3.0, 1.95
+    tea = xec_nlp.solve_tea(k, w)
+    energies, feet = [], []
+    for b_over_k in (1.0, 10.0, 1e2, 1e3, 1e4, 1e5):
+        sol = xec_nlp.solve_xec(k, w, b=b_over_k * k, n=100)
+        energies.append(sol.energy)
+        feet.append(sol.foot_volume)
+    assert all(e1 < e2 for e1, e2 in zip(energies, energies[1:]))
+    assert all(f1 > f2 for f1, f2 in zip(feet, feet[1:]))
+    assert energies[-1] <= tea.energy + 1e-9
+    # the gap closes slowly (a small foot filling the wedge at the cap's edge
+    # always pays), about a factor 2 per decade of b
+    gaps = [tea.energy - e for e in energies]
+    assert all(g2 < 0.6 * g1 for g1, g2 in zip(gaps, gaps[1:]))
+    assert gaps[-1] < 0.05 * gaps[0]
+    incompressible = xec_nlp.solve_xec(k, w, b=math.inf, n=100)
+    assert incompressible.energy == pytest.approx(tea.energy, abs=1e-12)
+    assert incompressible.foot_volume == 0.0 and incompressible.model == "xec"
+
+
+def test_warm_start_gives_the_cold_answer_in_fewer_iterations():
+    model = xec_nlp.XECModel(n=200)
+    s1 = model.solve(1.0, 1.95)
+    cold = model.solve(1.2, 1.95)
+    warm = model.solve(1.2, 1.95, warm_start=s1)
+    assert warm.energy == pytest.approx(cold.energy, abs=1e-9)
+    assert warm.h == pytest.approx(cold.h, abs=1e-6)
+    assert warm.iterations < cold.iterations
+    other_mesh = model.solve(1.2, 1.95, warm_start=xec_nlp.solve_xec(1.0, 1.95, n=64))
+    assert other_mesh.energy == pytest.approx(cold.energy, abs=1e-9)
+
+
+def test_solution_fields_and_profile():
+    sol = xec_nlp.solve_xec(1.0, 1.95, n=100)
+    assert sol.profile.shape == (101, 2)
+    assert sol.profile[0, 1] == 0.0 and sol.profile[-1, 0] == 0.0
+    assert sol.profile[-1, 1] == pytest.approx(sol.h)
+    assert np.all(np.diff(sol.profile[:, 1]) >= -1e-12)
+    assert set(sol.terms) == {"hertz", "bulk", "surface", "adhesion"}
+    assert sum(sol.terms.values()) == pytest.approx(sol.energy, abs=1e-10)
+    assert sol.a == pytest.approx(math.sqrt(2 * sol.R * sol.h - sol.h**2), rel=1e-8)
+    assert sol.contact_radius > sol.a
+    cap_volume = math.pi * sol.h**2 * (3 * sol.R - sol.h) / 3
+    assert cap_volume + sol.foot_volume == pytest.approx(4 * math.pi / 3, abs=1e-9)
+    assert (sol.fun, sol.nit, sol.message) == (sol.energy, sol.iterations, sol.status)
+    row = sol.as_row()
+    assert list(row) == list(xec_nlp.solution.ROW_FIELDS)
+
+
+def test_solver_failure_is_reported():
+    model = xec_nlp.XECModel(n=64, max_iter=2)
+    with pytest.raises(xec_nlp.SolverError) as info:
+        model.solve(1.0, 1.95)
+    err = info.value
+    assert err.status == "Maximum_Iterations_Exceeded"
+    assert err.solution.success is False and err.solution.x.size > 3
+    assert "Maximum_Iterations_Exceeded" in str(err)
+    sol = model.solve(1.0, 1.95, raise_on_failure=False)
+    assert not sol.success and sol.status == "Maximum_Iterations_Exceeded"
+
+
+def test_readme_quickstart_runs():
+    import pathlib
+    import re
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    block = re.search(r"<!-- quickstart -->\s*```python\n(.*?)```", readme, re.S).group(1)
+    assert len(block.strip().splitlines()) <= 10
+    namespace = {}
+    exec(compile(block, "README quickstart", "exec"), namespace)
+    assert namespace["sol"].success
