@@ -1,0 +1,144 @@
+"""Continuation sweep and the xec-sweep command."""
+import csv
+import math
+import os
+
+import numpy as np
+import pytest
+
+import xec_nlp
+from xec_nlp.cli import sweep_main
+from xec_nlp.continuation import continuation
+from xec_nlp.solution import ROW_FIELDS
+
+KS = list(np.geomspace(0.1, 200, 12))
+
+
+@pytest.fixture(scope="module")
+def sweeps():
+    model = xec_nlp.XECModel(n=100)
+    return continuation(KS, solver=model), continuation(KS, model="tea"), model
+
+
+def test_sweep_equals_cold_solves(sweeps):
+    xec, _, model = sweeps
+    assert xec.all_succeeded and [s.params.k for s in xec] == pytest.approx(KS)
+    for sol in list(xec)[::4]:
+        cold = model.solve(sol.params.k, 1.95)
+        assert sol.energy == pytest.approx(cold.energy, abs=1e-9)
+        assert sol.h == pytest.approx(cold.h, abs=1e-6)
+
+
+def test_physics_of_default_sweep(sweeps):
+    xec, tea, _ = sweeps
+    t, tt = xec.table(), tea.table()
+    assert np.all(np.diff(t["h"]) > 0) and np.all(np.diff(t["R"]) < 0)
+    assert np.all(np.diff(tt["h"]) > 0) and np.all(np.diff(tt["R"]) < 0)
+    assert np.all(t["energy"] <= tt["energy"])
+    assert np.all(np.diff(t["foot_volume"]) < 0)
+    # capillary end: h tends to the Young-Dupre height 0.40776 (h(0.1) = 0.525)
+    low = continuation([1e-2, 1e-3, 1e-4], model="tea").table()
+    assert np.all(np.diff(np.abs(low["h"] - 0.40776)) < 0)
+    assert abs(low["h"][-1] - 0.40776) < 1e-3
+
+
+def test_warm_steps_are_cheaper(sweeps):
+    xec, _, _ = sweeps
+    its = [s.iterations for s in xec]
+    start = int(np.argmax(its))  # the cold start costs most
+    warm = its[:start] + its[start + 1:]
+    assert max(warm) < its[start]
+
+
+class FailingAt(xec_nlp.XECModel):
+    """A model that fails at one k, however it is approached."""
+
+    def __init__(self, bad_k, **kw):
+        super().__init__(**kw)
+        self.bad_k = bad_k
+        self.calls = []
+
+    def solve(self, k, w, s=1.0, b=None, **kw):
+        self.calls.append(k)
+        sol = super().solve(k, w, s, b, **kw)
+        if math.isclose(k, self.bad_k):
+            sol.success, sol.status = False, "Forced_Failure"
+        return sol
+
+
+def test_forced_failure_is_recorded_and_sweep_goes_on():
+    ks = list(np.geomspace(0.5, 20, 6))
+    model = FailingAt(ks[4], n=50)
+    sweep = continuation(ks, solver=model)
+    flags = [s.success for s in sweep]
+    assert flags == [True, True, True, True, False, True]
+    assert sweep[4].status == "Forced_Failure"
+    assert sweep.extra_solves >= 1  # the failed step was halved
+    assert any("failed" in line for line in sweep.log)
+
+
+def test_script_writes_every_file(tmp_path):
+    out = tmp_path / "out"
+    rc = sweep_main(["--nk", "4", "--kmin", "0.5", "--kmax", "20", "--n", "50", "--out", str(out)])
+    assert rc == 0
+    for name in ("sweep.csv", "profiles.npz", "morphologies.png", "energy_terms.png",
+                 "cap_geometry.png"):
+        assert (out / name).stat().st_size > 0, name
+    with open(out / "sweep.csv") as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+    assert tuple(reader.fieldnames) == ROW_FIELDS
+    assert len(rows) == 8 and {r["model"] for r in rows} == {"xec", "tea"}
+    profiles = np.load(out / "profiles.npz")
+    assert len(profiles.files) == 8 and profiles[profiles.files[0]].shape[1] == 2
+
+
+def test_interrupted_sweep_resumes_without_resolving(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    args = ["--nk", "5", "--kmin", "0.5", "--kmax", "20", "--n", "50", "--model", "xec",
+            "--out", str(out), "--no-figures"]
+    import xec_nlp.cli as cli
+    real = cli.continuation
+    calls = {"n": 0}
+
+    def interrupted(ks, **kw):
+        user = kw["on_solution"]
+
+        def stop_after_three(sol):
+            user(sol)
+            calls["n"] += 1
+            if calls["n"] == 3:
+                raise KeyboardInterrupt
+        kw["on_solution"] = stop_after_three
+        return real(ks, **kw)
+
+    monkeypatch.setattr(cli, "continuation", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        sweep_main(args)
+    with open(out / "sweep.csv") as fh:
+        first = list(csv.DictReader(fh))
+    assert len(first) == 3
+    monkeypatch.setattr(cli, "continuation", real)
+    solved = []
+    original = xec_nlp.XECModel.solve
+
+    def counting(self, k, *a, **kw):
+        solved.append(k)
+        return original(self, k, *a, **kw)
+    monkeypatch.setattr(xec_nlp.XECModel, "solve", counting)
+    assert sweep_main(args + ["--resume"]) == 0
+    with open(out / "sweep.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 5
+    done_first = {float(r["k"]) for r in first}
+    assert not any(any(math.isclose(k, d) for d in done_first) for k in solved)
+    assert len(np.load(out / "profiles.npz").files) == 5
+
+
+def test_bad_arguments_are_refused(capsys):
+    assert sweep_main(["--w", "2.5"]) == 2
+    assert "spreads without bound" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="model"):
+        continuation([1.0], model="jkr")
+    with pytest.raises(ValueError, match="> 0"):
+        continuation([1.0, -2.0])

@@ -1,0 +1,109 @@
+"""Figures.  Room: *plots*.
+
+matplotlib is imported inside each function (it is an optional extra: ``pip
+install xec_nlp[plot]``).  Every function takes ``ax=None`` (a new figure is
+made) and returns the axes.  Inputs are solutions or column tables (dicts of
+arrays, as :meth:`xec_nlp.continuation.Sweep.table` gives, or a CSV read back).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import geometry
+
+TERM_STYLE = {"hertz": "tab:red", "bulk": "tab:purple", "surface": "tab:blue",
+              "adhesion": "tab:green", "energy": "black"}
+
+
+def _sorted(table):
+    """A column table with its rows in increasing k (a sweep writes rows in walk order)."""
+    if table is None:
+        return None
+    order = np.argsort(np.asarray(table["k"], dtype=float))
+    return {key: np.asarray(col)[order] for key, col in table.items()}
+
+
+def _axes(ax, **subplot_kw):
+    if ax is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(**subplot_kw)
+    return ax
+
+
+def plot_morphology(solution, ax=None, offset=0.0, color="tab:blue", show_cap=True, label=None):
+    """Full axisymmetric profile (both sides) of one solution, with its cap outline.
+
+    Parameters
+    ----------
+    solution : Solution
+    offset : float
+        Horizontal shift [R0], to lay several morphologies side by side.
+    """
+    ax = _axes(ax)
+    prof = solution.profile
+    rho = np.concatenate([-prof[::-1, 0], prof[1:, 0]]) + offset
+    z = np.concatenate([prof[::-1, 1], prof[1:, 1]])
+    ax.fill(rho, z, color=color, alpha=0.25, lw=0)
+    ax.plot(rho, z, color=color, lw=1.5, label=label)
+    if show_cap and solution.model == "xec" and solution.foot_volume > 0:
+        cap = geometry.cap_profile(solution.h, solution.R, 100)
+        ax.plot(np.concatenate([-cap[::-1, 0], cap[1:, 0]]) + offset,
+                np.concatenate([cap[::-1, 1], cap[1:, 1]]), color="0.2", lw=0.8, ls="--")
+    ax.set_aspect("equal")
+    return ax
+
+
+def plot_morphologies(solutions, ax=None, gap=0.4):
+    """Morphologies side by side, labelled by k (the paper's Fig. 2A)."""
+    ax = _axes(ax, figsize=(14, 2.2))
+    x = 0.0
+    import matplotlib.pyplot as plt
+    colors = plt.cm.viridis(np.linspace(0.05, 0.9, len(solutions)))
+    for sol, color in zip(solutions, colors):
+        half = float(np.max(sol.profile[:, 0]))
+        x += half
+        plot_morphology(sol, ax=ax, offset=x, color=color)
+        ax.text(x, -0.25, f"k={sol.params.k:g}", ha="center", va="top", fontsize=8)
+        x += half + gap
+    ax.axhline(0.0, color="0.3", lw=1)
+    ax.set_ylim(-0.45, 2.1)
+    ax.set_xlim(-gap, x)
+    ax.set_axis_off()
+    ax.set_title(f"XEC equilibrium morphologies, w = {solutions[0].params.w:g} "
+                 f"(dashed: gel cap; shaded: gel + fluid foot)")
+    return ax
+
+
+def plot_energy_terms(xec_table, tea_table=None, ax=None):
+    """Magnitudes of the energy terms at equilibrium against k (Fig. 3A):
+    XEC solid, TEA dashed."""
+    ax = _axes(ax)
+    for table, ls, tag in ((_sorted(xec_table), "-", "XEC"), (_sorted(tea_table), "--", "TEA")):
+        if table is None:
+            continue
+        k = np.asarray(table["k"], dtype=float)
+        for term, color in TERM_STYLE.items():
+            values = np.abs(np.asarray(table[term], dtype=float))
+            if np.all(values == 0):
+                continue
+            ax.loglog(k, values, ls=ls, color=color, label=f"|{term}| {tag}")
+    ax.set_xlabel("k = K R0 / gamma")
+    ax.set_ylabel("|energy| / (gamma R0^2)")
+    ax.legend(fontsize=7, ncol=2)
+    return ax
+
+
+def plot_cap_geometry(xec_table, tea_table=None, ax=None):
+    """h/R0 and R/R0 against k for both models."""
+    ax = _axes(ax)
+    for table, ls, tag in ((_sorted(xec_table), "-", "XEC"), (_sorted(tea_table), "--", "TEA")):
+        if table is None:
+            continue
+        k = np.asarray(table["k"], dtype=float)
+        ax.semilogx(k, table["h"], ls=ls, color="tab:blue", label=f"h/R0 {tag}")
+        ax.semilogx(k, table["R"], ls=ls, color="tab:orange", label=f"R/R0 {tag}")
+    ax.set_xlabel("k = K R0 / gamma")
+    ax.set_ylabel("cap height h / R0, cap radius R / R0")
+    ax.legend(fontsize=8)
+    return ax
