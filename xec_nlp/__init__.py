@@ -16,10 +16,11 @@ Modules, one room each: :mod:`~xec_nlp.params` (parameters, units),
 from .params import Params, Units, b_over_k_from_poisson
 from .solution import Solution, SolverError
 from .solver import TEAModel, XECModel, solve_tea, solve_xec
+from .continuation import Sweep, continuation  # noqa: E402  (function shadows the module name)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
-    "TEAModel", "XECModel", "solve_tea", "solve_xec", "__version__",
+    "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "Sweep", "__version__",
 ]

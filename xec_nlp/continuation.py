@@ -10,6 +10,7 @@ solution.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -59,8 +60,19 @@ def _start_index(ks: np.ndarray, start) -> int:
     return int(np.argmin(np.abs(np.log(ks) - math.log(target))))
 
 
+def _predict(history, k_next):
+    """Secant predictor in log k from the last two solutions (same mesh)."""
+    if len(history) < 2 or history[0].x.size != history[1].x.size or history[1].x.size <= 3:
+        return history[-1] if history else None
+    s0, s1 = history
+    t = (math.log(k_next) - math.log(s1.params.k)) / (math.log(s1.params.k) - math.log(s0.params.k))
+    return dataclasses.replace(
+        s1, x=s1.x + t * (s1.x - s0.x), lam_g=s1.lam_g + t * (s1.lam_g - s0.lam_g),
+        lam_x=s1.lam_x + t * (s1.lam_x - s0.lam_x))
+
+
 def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
-                 solver: XECModel | TEAModel | None = None, max_halvings=4,
+                 solver: XECModel | TEAModel | None = None, max_halvings=4, predictor=True,
                  on_solution: Callable[[Solution], None] | None = None) -> Sweep:
     """Solve the model at every ``k`` of ``ks`` by continuation.
 
@@ -81,6 +93,9 @@ def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None
         A model to reuse (its ``n`` wins over ``n``).
     max_halvings : int
         How many times a failed step is halved in ``log k`` before giving up.
+    predictor : bool
+        Start each step from the secant extrapolation (in ``log k``) of the
+        last two solutions, primal and dual, rather than from the last one.
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
@@ -131,14 +146,18 @@ def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None
     first = solve(ks_sorted[i0], None)
     record(i0, first)
     for direction in (1, -1):
-        last_good = first if first.success else None
+        history = [first] if first.success else []
         j = i0 + direction
         while 0 <= j < len(ks_sorted):
+            last_good = history[-1] if history else None
             k_prev = ks_sorted[j - direction] if last_good is None else last_good.params.k
-            sol = step(k_prev, ks_sorted[j], last_good, 0)
+            warm = _predict(history, ks_sorted[j]) if predictor else last_good
+            sol = step(k_prev, ks_sorted[j], warm, 0)
+            if not sol.success and warm is not last_good:
+                sol = step(k_prev, ks_sorted[j], last_good, 0)  # predictor overshot
             record(j, sol)
             if sol.success:
-                last_good = sol
+                history = (history + [sol])[-2:]
             j += direction
     sweep.solutions = [results[i] for i in range(len(ks_in))]
     return sweep
