@@ -32,8 +32,10 @@ from .solution import Solution, SolverError
 #: push matter: the start lies on hundreds of exclusion constraints.
 COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
                 "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8}
-#: Extra IPOPT options of a warm-started solve (primal and dual start).
-WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7,
+#: Extra IPOPT options of a warm-started solve (primal and dual start).  A warm
+#: solve that needs more than ``max_iter`` iterations has wandered off (into the
+#: badly regularised regime that costs MUMPS dearly); the cold path takes over.
+WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7, "max_iter": 40,
                 "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
                 "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
                 "warm_start_slack_bound_frac": 1e-9}
@@ -55,10 +57,19 @@ class CompiledNLP:
         self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g},
                                 {"print_time": False, "ipopt": ipopt_options})
 
-    def run(self, x0, p, lam_g0=None, lam_x0=None) -> dict:
-        """Solve once; returns primal, multipliers and IPOPT's outcome."""
+    def run(self, x0, p, lam_g0=None, lam_x0=None, fixed=None) -> dict:
+        """Solve once; returns primal, multipliers and IPOPT's outcome.
+
+        ``fixed`` maps scalar variable names (``"h"``, ``"R"``) to values held
+        fixed (by equal bounds) for a constrained minimisation.
+        """
         nlp = self.nlp
-        args = {"x0": x0, "p": p, "lbx": nlp.lbx, "ubx": nlp.ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
+        lbx, ubx = nlp.lbx, nlp.ubx
+        if fixed:
+            lbx, ubx, x0 = lbx.copy(), ubx.copy(), np.array(x0, dtype=float)
+            for name, value in fixed.items():
+                lbx[nlp.blocks[name]] = ubx[nlp.blocks[name]] = x0[nlp.blocks[name]] = value
+        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if lam_x0 is not None:
@@ -144,8 +155,11 @@ class TEAModel:
     def compiled(self) -> CompiledNLP:
         return CompiledNLP(problems.tea_problem(self.n), _ipopt_options(COLD_OPTIONS, self.options), "tea")
 
-    def solve(self, k, w, s=1.0, *, raise_on_failure=True) -> Solution:
-        """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`."""
+    def solve(self, k, w, s=1.0, *, raise_on_failure=True, fix=None) -> Solution:
+        """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`.
+
+        ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed.
+        """
         params = Params(k=k, w=w, s=s, b=math.inf)
         compiled = self.compiled  # build (once) outside the timed region
         t0 = time.perf_counter()
@@ -156,7 +170,7 @@ class TEAModel:
         h0 = float(grid[np.nanargmin(energies)])
         R0 = geometry.tea_radius(h0)
         x0 = [h0, R0, math.sqrt(max(geometry.cap_contact_radius_sq(h0, R0), 0.0))]
-        res = compiled.run(x0, _param_vector(compiled.nlp, params))
+        res = compiled.run(x0, _param_vector(compiled.nlp, params), fixed=fix)
         sol = _solution("tea", params, compiled, res, self.n, time.perf_counter() - t0,
                         res["iterations"])
         return _finish(sol, raise_on_failure)
@@ -200,15 +214,29 @@ class XECModel:
         nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0)
         return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold")
 
+    @functools.cached_property
+    def _fine_cold(self) -> CompiledNLP:
+        """Cold solver on the fine mesh: built only if a coarse stage ever fails."""
+        return CompiledNLP(self.nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_fine_cold")
+
     @property
     def nlp(self) -> problems.NLP:
         """The fine-mesh NLP (built on first access)."""
         return self._warm.nlp
 
     def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
-              raise_on_failure: bool = True) -> Solution:
-        """Minimise the XEC energy at ``(k, w, s, b)``; see :func:`solve_xec`."""
+              raise_on_failure: bool = True, fix: dict | None = None) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)``; see :func:`solve_xec`.
+
+        ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed: the
+        minimum over every other variable (a constrained energy profile).
+        """
         params = Params(k=k, w=w, s=s, b=b)
+        if params.incompressible and fix:
+            sol = self.tea.solve(params.k, params.w, params.s, fix=fix,
+                                 raise_on_failure=raise_on_failure)
+            sol.model, sol.params = "xec", params
+            return sol
         if not params.incompressible:
             self._warm, self._cold  # build (once) outside the timed region
         t0 = time.perf_counter()
@@ -217,35 +245,36 @@ class XECModel:
         p = _param_vector(self.nlp, params)
         iterations, res = 0, None
         if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
-            res = self._from_solution(warm_start, p)
+            res = self._from_solution(warm_start, p, fix)
             iterations += res["iterations"]
         if res is None or not res["success"]:
-            res, its = self._cold_path(params, p)
+            res, its = self._cold_path(params, p, fix)
             iterations += its
         sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
         return _finish(sol, raise_on_failure)
 
-    def _from_solution(self, ws: Solution, p):
+    def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
         if ws.x.size == self.nlp.nx and ws.grading == self.grading:
-            return self._warm.run(ws.x, p, ws.lam_g, ws.lam_x)
+            return self._warm.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
         src = problems.xec_layout(ws.n, ws.grading)
         x0, lam_g0 = problems.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
-        return self._warm.run(x0, p, lam_g0)
+        return self._warm.run(x0, p, lam_g0, fixed=fix)
 
-    def _cold_path(self, params: Params, p):
+    def _cold_path(self, params: Params, p, fix):
         tea = self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
         cold = self._cold
-        res = cold.run(problems.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p)
+        res = cold.run(problems.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p, fixed=fix)
         iterations = tea.iterations + res["iterations"]
         if self.coarse_n == self.n or not res["success"]:
             if self.coarse_n == self.n:
                 return res, iterations
-            # coarse stage failed: start the fine mesh from the cap itself
-            x0, lam0 = problems.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R), None
-        else:
-            x0, lam0 = problems.xec_transfer(cold.nlp.layout, res["x"], res["lam_g"], self.nlp.layout)
-        fine = self._warm.run(x0, p, lam0)
+            # coarse stage failed: a cold solve of the fine mesh from the cap itself
+            fine = self._fine_cold.run(problems.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R),
+                                       p, fixed=fix)
+            return fine, iterations + fine["iterations"]
+        x0, lam0 = problems.xec_transfer(cold.nlp.layout, res["x"], res["lam_g"], self.nlp.layout)
+        fine = self._warm.run(x0, p, lam0, fixed=fix)
         return fine, iterations + fine["iterations"]
 
     def _solve_incompressible(self, params, t0, raise_on_failure):

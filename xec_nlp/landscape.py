@@ -1,0 +1,390 @@
+"""Energy landscape around equilibrium: reduced Hessian, parametric
+sensitivities, constrained energy profiles and eps-bands.
+
+Room: *analysis*.  The derivative functions of an NLP (Hessian of the
+Lagrangian, constraint Jacobian, their derivatives in ``p``) are built on the
+first query and cached per NLP, so later queries cost a few matrix
+factorisations.
+
+Conventions: CasADi's multipliers satisfy ``grad f + J^T lam_g + lam_x = 0``,
+so the Lagrangian is ``L = f + lam_g^T g + lam_x^T x``; a lower-bounded
+inequality (exclusion, monotone) is active with ``lam < 0``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import geometry
+from .solution import Solution
+from .solver import TEAModel, XECModel, _cached_tea, _cached_xec
+
+PARAMETERS = ("k", "w", "s", "b")
+OUTPUTS = ("h", "R", "contact_radius", "foot_volume", "energy")
+
+
+class DegenerateActiveSetError(ValueError):
+    """The active set at a solution is not well defined (weakly active
+    constraints) or its Jacobian is rank deficient (LICQ fails), so the
+    implicit-function derivatives do not exist there."""
+
+
+_KKT_CACHE: dict = {}
+
+
+class KKTFunctions:
+    """CasADi functions of one NLP needed by the landscape queries (built once)."""
+
+    def __init__(self, nlp):
+        x, p, f, g = nlp.x, nlp.p, nlp.f, nlp.g
+        lam = ca.SX.sym("lam", g.numel())
+        lag = f + ca.dot(lam, g)
+        grad_x = ca.gradient(lag, x)
+        self.hess = ca.Function("hess_L", [x, p, lam], [ca.hessian(lag, x)[0]])
+        self.jac = ca.Function("jac_g", [x, p], [ca.jacobian(g, x)])
+        self.lag_xp = ca.Function("L_xp", [x, p, lam], [ca.jacobian(grad_x, p)])
+        self.g_p = ca.Function("g_p", [x, p], [ca.jacobian(g, p)])
+        self.lag_p = ca.Function("L_p", [x, p, lam], [ca.gradient(lag, p)])
+        self.f_x = ca.Function("f_x", [x, p], [ca.gradient(f, x)])
+        self.nlp = nlp
+
+
+def kkt_functions(nlp) -> KKTFunctions:
+    """The cached :class:`KKTFunctions` of ``nlp``."""
+    entry = _KKT_CACHE.get(id(nlp))
+    if entry is None or entry.nlp is not nlp:
+        entry = _KKT_CACHE[id(nlp)] = KKTFunctions(nlp)
+    return entry
+
+
+def _model_for(solution: Solution, model=None):
+    if model is not None:
+        return model
+    if solution.x.size <= 3:
+        return _cached_tea(solution.n)
+    return _cached_xec(solution.n, solution.grading, ())
+
+
+def _nlp_of(solution, model):
+    return model.compiled.nlp if isinstance(model, TEAModel) else model.nlp
+
+
+def _param_vector(nlp, params):
+    return [getattr(params, name) for name in nlp.param_names]
+
+
+@dataclass
+class ActiveSet:
+    """Constraint rows and variable bounds treated as equalities."""
+
+    g_rows: np.ndarray
+    x_rows: np.ndarray
+    x_fixed: np.ndarray
+
+
+def active_set(solution: Solution, nlp, weak_tol=1e-7) -> ActiveSet:
+    """Active constraints and bounds at a solution; raises on weakly active ones.
+
+    An inequality is active when its multiplier exceeds its slack (interior
+    point iterates end with ``slack * multiplier ~ mu``); it is weakly active,
+    and the derivatives are not defined, when both are below ``weak_tol``.
+    """
+    g = np.asarray(ca.Function("g", [nlp.x, nlp.p], [nlp.g])(
+        solution.x, _param_vector(nlp, solution.params))).ravel()
+    equality = nlp.lbg == nlp.ubg
+    slack = np.minimum(np.abs(g - nlp.lbg), np.abs(nlp.ubg - g))
+    lam = np.abs(solution.lam_g)
+    weak = ~equality & (np.maximum(slack, lam) < weak_tol)
+    fixed = nlp.lbx == nlp.ubx
+    x_slack = np.minimum(np.abs(solution.x - nlp.lbx), np.abs(nlp.ubx - solution.x))
+    x_lam = np.abs(solution.lam_x)
+    x_weak = ~fixed & (np.maximum(x_slack, x_lam) < weak_tol)
+    if np.any(weak) or np.any(x_weak):
+        raise DegenerateActiveSetError(
+            f"{int(weak.sum())} weakly active constraint(s) at rows {np.nonzero(weak)[0][:10]} and "
+            f"{int(x_weak.sum())} weakly active bound(s) (slack and multiplier both < {weak_tol:g}): "
+            "the active set is degenerate and the sensitivities are not defined here")
+    g_rows = np.nonzero(equality | (lam > slack))[0]
+    x_rows = np.nonzero(~fixed & (x_lam > x_slack))[0]
+    return ActiveSet(g_rows=g_rows, x_rows=x_rows, x_fixed=np.nonzero(fixed)[0])
+
+
+def _kkt_pieces(solution, model):
+    nlp = _nlp_of(solution, model)
+    fun = kkt_functions(nlp)
+    p = _param_vector(nlp, solution.params)
+    act = active_set(solution, nlp)
+    H = np.asarray(ca.densify(fun.hess(solution.x, p, solution.lam_g)))
+    J = np.asarray(ca.densify(fun.jac(solution.x, p)))[act.g_rows]
+    E = np.eye(nlp.nx)[np.concatenate([act.x_rows, act.x_fixed]).astype(int)]
+    A = np.vstack([J, E])
+    _check_licq(A)
+    return nlp, fun, p, act, H, A
+
+
+def _check_licq(A, tol=1e-10):
+    """Raise unless the active constraints' Jacobian has full row rank
+    (Cholesky of ``A A^T``, cheaper than an SVD)."""
+    if not A.shape[0]:
+        return
+    if A.shape[0] > A.shape[1]:
+        raise DegenerateActiveSetError(
+            f"{A.shape[0]} active constraints on {A.shape[1]} variables: LICQ fails")
+    gram = A @ A.T
+    try:
+        diag = np.diag(np.linalg.cholesky(gram)) ** 2
+    except np.linalg.LinAlgError:
+        diag = np.array([0.0, 1.0])
+    if diag.min() < tol * max(diag.max(), 1e-300):
+        raise DegenerateActiveSetError(
+            f"the {A.shape[0]} active constraints have a (nearly) rank-deficient Jacobian: "
+            "LICQ fails, sensitivities are not defined here")
+
+
+@dataclass
+class ReducedHessian:
+    """Hessian of the Lagrangian on the null space of the active constraints.
+
+    Attributes
+    ----------
+    matrix : numpy.ndarray
+        ``Z^T H Z`` with ``Z`` an orthonormal null-space basis.
+    eigenvalues, eigenvectors : numpy.ndarray
+        Of ``matrix``, ascending; eigenvectors in null-space coordinates.
+    basis : numpy.ndarray
+        ``Z`` (columns are directions in the full vector ``x``).
+    softest_mode : dict
+        The softest direction ``Z v_0`` (unit norm in ``x``) as changes of
+        ``h, R, contact_radius, foot_volume`` and of the profile (``"profile"``:
+        array ``(n + 1, 2)``).
+    """
+
+    matrix: np.ndarray
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    basis: np.ndarray
+    softest_mode: dict
+    solution: Solution
+
+    def quadratic_band(self, eps: float) -> dict:
+        """Half-widths in h and R of ``{U <= U_min + eps |U_min|}`` in the
+        quadratic model (min of the quadratic form at a given h or R)."""
+        budget = 2.0 * eps * abs(self.solution.energy)
+        layout_blocks = self._blocks
+        out = {}
+        inv = np.linalg.inv(self.matrix)
+        for name in ("h", "R"):
+            c = self.basis[layout_blocks[name]].ravel()
+            out[name] = math.sqrt(budget * float(c @ inv @ c))
+        return out
+
+
+def _mode_dict(direction, nlp) -> dict:
+    blocks = nlp.blocks
+    out = {name: float(direction[blocks[name]][0]) for name in ("h", "R")}
+    if nlp.kind == "xec":
+        out["contact_radius"] = float(direction[blocks["rho"]][0])
+        out["foot_volume"] = float(direction[blocks["dV"]][0])
+    else:  # TEA: the contact radius is the cap's
+        out["contact_radius"] = float(direction[blocks["a"]][0])
+        out["foot_volume"] = 0.0
+    out["profile"] = nlp.profile(direction) if nlp.kind == "xec" else None
+    if nlp.kind == "xec":  # the top vertex moves with h
+        out["profile"][-1] = (0.0, out["h"])
+    return out
+
+
+def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
+    """Reduced Hessian of the Lagrangian at ``solution`` (active exclusion
+    constraints and active bounds included as equalities)."""
+    model = _model_for(solution, model)
+    nlp, fun, p, act, H, A = _kkt_pieces(solution, model)
+    if A.shape[0]:
+        _, sv, vt = np.linalg.svd(A)
+        Z = vt[int(np.sum(sv > 1e-10 * sv[0])):].T
+    else:
+        Z = np.eye(nlp.nx)
+    M = Z.T @ H @ Z
+    M = 0.5 * (M + M.T)
+    values, vectors = np.linalg.eigh(M)
+    soft = Z @ vectors[:, 0]
+    result = ReducedHessian(M, values, vectors, Z, _mode_dict(soft, nlp), solution)
+    result._blocks = nlp.blocks
+    return result
+
+
+def sensitivity(solution: Solution, model=None) -> dict:
+    """Derivatives of h, R, contact_radius, foot_volume and U with respect to
+    k, w, s and b at ``solution`` (implicit function theorem on the KKT system).
+
+    Returns ``{output: {parameter: derivative}}``.  ``dU/dp`` is the partial
+    derivative of the Lagrangian (envelope theorem).  Raises
+    :class:`DegenerateActiveSetError` when the active set is degenerate.
+    """
+    model = _model_for(solution, model)
+    nlp, fun, p, act, H, A = _kkt_pieces(solution, model)
+    m = A.shape[0]
+    Lxp = np.asarray(ca.densify(fun.lag_xp(solution.x, p, solution.lam_g)))
+    Gp = np.asarray(ca.densify(fun.g_p(solution.x, p)))[act.g_rows]
+    rhs = -np.vstack([Lxp, Gp, np.zeros((m - Gp.shape[0], Lxp.shape[1]))])
+    K = np.block([[H, A.T], [A, np.zeros((m, m))]])
+    dx = np.linalg.solve(K, rhs)[: nlp.nx]
+    dU = np.asarray(fun.lag_p(solution.x, p, solution.lam_g)).ravel()
+    out = {name: {} for name in OUTPUTS}
+    for j, pname in enumerate(nlp.param_names):
+        mode = _mode_dict(dx[:, j], nlp)
+        for name in OUTPUTS[:-1]:
+            out[name][pname] = mode[name]
+        out["energy"][pname] = float(dU[j])
+    if nlp.kind == "tea":
+        for name in OUTPUTS:
+            out[name]["b"] = 0.0
+    return out
+
+
+# --- constrained energy profiles and bands --------------------------------
+
+@dataclass
+class EnergyBand:
+    """Range of h and R over configurations with ``U <= U_min + eps |U_min|``.
+
+    Attributes
+    ----------
+    h_range, R_range : tuple of float
+        ``(low, high)`` limits.
+    samples : dict
+        ``"h"`` and ``"R"``: arrays ``(m, 2)`` of (held value, constrained
+        minimum energy) along each profile, sorted.
+    minimum : Solution
+    eps : float
+    """
+
+    h_range: tuple
+    R_range: tuple
+    samples: dict
+    minimum: Solution
+    eps: float
+    solves: int
+
+
+def constrained_profile(model, params, name, values, start: Solution):
+    """U*(value) = minimum over every other variable with ``name`` held at
+    each of ``values`` (in order; each solve warm-started from the previous)."""
+    out, warm = [], start
+    for v in values:
+        sol = model.solve(params.k, params.w, params.s, params.b, fix={name: float(v)},
+                          warm_start=warm) if isinstance(model, XECModel) else \
+            model.solve(params.k, params.w, params.s, fix={name: float(v)})
+        out.append(sol)
+        warm = sol
+    return out
+
+
+def _tea_band(k, w, s, eps):
+    from .solver import _tea_energy_on_manifold
+    sol = _cached_tea(200).solve(k, w, s)
+    threshold = sol.energy + eps * abs(sol.energy)
+    f = lambda h: float(_tea_energy_on_manifold(np.array(h), k, w, s)) - threshold
+
+    def root(lo, hi):
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if (f(mid) > 0) == (f(lo) > 0):
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+    h_lo = root(1e-6, sol.h) if f(1e-6) > 0 else 1e-6
+    h_hi = root(sol.h, 2.0) if f(2.0) > 0 else 2.0
+    hs = np.linspace(h_lo, h_hi, 41)
+    samples = np.column_stack([hs, _tea_energy_on_manifold(hs, k, w, s)])
+    Rs = geometry.tea_radius(hs)
+    return EnergyBand((h_lo, h_hi), (float(geometry.tea_radius(h_hi)), float(geometry.tea_radius(h_lo))),
+                      {"h": samples, "R": np.column_stack([Rs, samples[:, 1]])[::-1]}, sol, eps, 0)
+
+
+def energy_band(k, w, s=1.0, b=None, eps=0.01, model="xec", n=200, points=10) -> EnergyBand:
+    """The eps-band of the model at ``(k, w, s, b)``: ranges of h and of R over
+    configurations within ``eps |U_min|`` of the minimum.
+
+    For TEA the energy on the volume manifold is one-dimensional and the band
+    is exact (bisection).  For XEC the band limits are where the constrained
+    profile ``U*(h)`` (``U*(R)``) crosses the threshold: ``points`` warm-started
+    constrained solves walk out from the minimum on each side, then a secant
+    refinement pins each crossing.
+    """
+    if not (0 < eps < 1):
+        raise ValueError(f"eps = {eps} must lie in (0, 1)")
+    if model == "tea":
+        return _tea_band(k, w, s, eps)
+    if model != "xec":
+        raise ValueError(f"model = {model!r} must be 'xec' or 'tea'")
+    xm = _cached_xec(int(n), 0.0, ())
+    sol = xm.solve(k, w, s, b)
+    params = sol.params
+    threshold = sol.energy + eps * abs(sol.energy)
+    try:
+        quad = reduced_hessian(sol, xm).quadratic_band(eps)
+    except (DegenerateActiveSetError, np.linalg.LinAlgError):
+        quad = {"h": 0.1 * sol.h, "R": 0.1 * sol.R}
+    ranges, samples, solves = {}, {}, 0
+    for name in ("h", "R"):
+        centre = getattr(sol, name)
+        limits, pts = [], [(centre, sol.energy)]
+        for sign in (-1, 1):
+            step = 1.25 * quad[name] / points
+            prev_v, prev_u, warm = centre, sol.energy, sol
+            crossing = None
+            for _ in range(4 * points):
+                v = prev_v + sign * step
+                if v <= 1e-6 or (name == "h" and v >= 2.0):
+                    crossing = min(max(v, 1e-6), 2.0)
+                    break
+                trial = constrained_profile(xm, params, name, [v], warm)[0]
+                solves += 1
+                if not trial.success:
+                    crossing = prev_v
+                    break
+                pts.append((v, trial.energy))
+                if trial.energy >= threshold:
+                    crossing = _secant(xm, params, name, (prev_v, prev_u, warm), (v, trial.energy, trial),
+                                       threshold, pts)
+                    solves += 3
+                    break
+                prev_v, prev_u, warm = v, trial.energy, trial
+            limits.append(crossing if crossing is not None else prev_v)
+        ranges[name] = tuple(sorted(limits))
+        samples[name] = np.array(sorted(pts))
+    return EnergyBand(ranges["h"], ranges["R"], samples, sol, eps, solves)
+
+
+def _secant(model, params, name, inside, outside, threshold, pts, iters=3):
+    (v0, u0, s0), (v1, u1, s1) = inside, outside
+    for _ in range(iters):
+        v = v0 + (threshold - u0) * (v1 - v0) / (u1 - u0)
+        sol = constrained_profile(model, params, name, [v], s0)[0]
+        pts.append((v, sol.energy))
+        if sol.energy < threshold:
+            v0, u0, s0 = v, sol.energy, sol
+        else:
+            v1, u1, s1 = v, sol.energy, sol
+    return v0 + (threshold - u0) * (v1 - v0) / (u1 - u0)
+
+
+def tea_energy_map(k, w, s=1.0, h=None, R=None):
+    """TEA energy over a grid of (h, R) (unconstrained, the paper's Fig. 3E).
+
+    Returns ``(h_grid, R_grid, U)`` with ``U`` NaN where ``h > 2 R``.
+    """
+    h = np.linspace(0.2, 2.0, 181) if h is None else np.asarray(h, dtype=float)
+    R = np.linspace(0.6, 4.0, 171) if R is None else np.asarray(R, dtype=float)
+    H, RR = np.meshgrid(h, R, indexing="ij")
+    a2 = geometry.cap_contact_radius_sq(H, RR)
+    with np.errstate(invalid="ignore"):
+        U = k / 15 * a2**2.5 + s * np.pi * (2 * RR * H + a2 - 4) - w * np.pi * a2
+    U[a2 < 0] = np.nan
+    return h, R, U
