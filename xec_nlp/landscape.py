@@ -44,8 +44,10 @@ class KKTFunctions:
         lam = ca.SX.sym("lam", g.numel())
         lag = f + ca.dot(lam, g)
         grad_x = ca.gradient(lag, x)
-        self.hess = ca.Function("hess_L", [x, p, lam], [ca.hessian(lag, x)[0]])
-        self.jac = ca.Function("jac_g", [x, p], [ca.jacobian(g, x)])
+        der = nlp.derivatives()  # the solver's own Jacobian and Hessian functions
+        triu = der["hess_lag"](x, p, 1.0, lam)
+        self.hess = ca.Function("hess_L", [x, p, lam], [triu + ca.triu(triu, False).T])
+        self.jac = ca.Function("jac_g", [x, p], [der["jac_g"](x, p)[1]])
         self.lag_xp = ca.Function("L_xp", [x, p, lam], [ca.jacobian(grad_x, p)])
         self.g_p = ca.Function("g_p", [x, p], [ca.jacobian(g, p)])
         self.lag_p = ca.Function("L_p", [x, p, lam], [ca.gradient(lag, p)])
@@ -388,3 +390,26 @@ def tea_energy_map(k, w, s=1.0, h=None, R=None):
         U = k / 15 * a2**2.5 + s * np.pi * (2 * RR * H + a2 - 4) - w * np.pi * a2
     U[a2 < 0] = np.nan
     return h, R, U
+
+
+def kkt_residuals(solution: Solution, model=None) -> dict:
+    """First-order optimality of a solution, evaluated independently of IPOPT.
+
+    Returns ``constraint_violation`` (max over g and x bounds), ``stationarity``
+    (``max |grad f + J^T lam_g + lam_x|``) and ``complementarity`` (max over
+    inequalities of ``|lam| * slack``).
+    """
+    model = _model_for(solution, model)
+    nlp = _nlp_of(solution, model)
+    fun = kkt_functions(nlp)
+    p = _param_vector(nlp, solution.params)
+    g = np.asarray(ca.Function("g", [nlp.x, nlp.p], [nlp.g])(solution.x, p)).ravel()
+    viol = np.concatenate([nlp.lbg - g, g - nlp.ubg, nlp.lbx - solution.x, solution.x - nlp.ubx])
+    J = fun.jac(solution.x, p)
+    grad = np.asarray(fun.f_x(solution.x, p)).ravel() + np.asarray(
+        ca.mtimes(J.T, ca.DM(solution.lam_g))).ravel() + solution.lam_x
+    inequality = nlp.lbg != nlp.ubg
+    slack = np.minimum(np.abs(g - nlp.lbg), np.abs(nlp.ubg - g))[inequality]
+    return {"constraint_violation": float(max(np.max(viol), 0.0)),
+            "stationarity": float(np.max(np.abs(grad))),
+            "complementarity": float(np.max(np.abs(solution.lam_g[inequality]) * slack, initial=0.0))}

@@ -164,9 +164,36 @@ class NLP:
     terms: ca.Function
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
-        if name == "layout":
+        if name in ("layout", "_derivatives"):
             raise AttributeError(name)
         return getattr(self.layout, name)
+
+    def derivatives(self) -> dict:
+        """``jac_g`` and ``hess_lag`` as CasADi Functions in ``nlpsol``'s own
+        signature, differentiated block by block (built once, cached).
+
+        CasADi's automatic Jacobian of the whole ``g`` colours badly here (a
+        dense row, the volume, meets dense columns, ``h`` and ``R``) and costs
+        seconds at n = 400 and minutes at n = 1600; block by block each part
+        colours well (measured: building a model at n = 1600 went from 32 s to 3 s).
+        """
+        try:
+            return self._derivatives
+        except AttributeError:
+            pass
+        x, p, g = self.x, self.p, self.g
+        blocks = list(self.g_blocks.values())
+        jac = ca.vertcat(*[ca.jacobian(g[sl], x) for sl in blocks])
+        lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+        hess = lam_f * ca.hessian(self.f, x)[0]
+        for sl in blocks:
+            hess = hess + ca.hessian(ca.dot(lam_g[sl], g[sl]), x)[0]
+        self._derivatives = {
+            "jac_g": ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
+                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
+        }
+        return self._derivatives
 
 
 def _bounds(layout, lower, upper):

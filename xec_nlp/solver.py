@@ -36,8 +36,8 @@ COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
 #: solve that needs more than ``max_iter`` iterations has wandered off (into the
 #: badly regularised regime that costs MUMPS dearly); the cold path takes over.
 WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7, "max_iter": 40,
-                "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
-                "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
+                "warm_start_mult_bound_push": 1e-3, "warm_start_slack_bound_push": 1e-9,
                 "warm_start_slack_bound_frac": 1e-9}
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -54,8 +54,12 @@ class CompiledNLP:
 
     def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str):
         self.nlp = nlp
-        self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g},
-                                {"print_time": False, "ipopt": ipopt_options})
+        opts = {"print_time": False, "ipopt": ipopt_options}
+        if ipopt_options.get("hessian_approximation", "exact") == "exact":
+            opts.update(nlp.derivatives())
+        else:
+            opts["jac_g"] = nlp.derivatives()["jac_g"]
+        self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
 
     def run(self, x0, p, lam_g0=None, lam_x0=None, fixed=None) -> dict:
         """Solve once; returns primal, multipliers and IPOPT's outcome.
@@ -216,7 +220,7 @@ class XECModel:
 
     @functools.cached_property
     def _fine_cold(self) -> CompiledNLP:
-        """Cold solver on the fine mesh: built only if a coarse stage ever fails."""
+        """Cold solver on the fine mesh: built only if a coarse or warm stage ever fails."""
         return CompiledNLP(self.nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_fine_cold")
 
     @property
@@ -275,7 +279,11 @@ class XECModel:
             return fine, iterations + fine["iterations"]
         x0, lam0 = problems.xec_transfer(cold.nlp.layout, res["x"], res["lam_g"], self.nlp.layout)
         fine = self._warm.run(x0, p, lam0, fixed=fix)
-        return fine, iterations + fine["iterations"]
+        iterations += fine["iterations"]
+        if not fine["success"]:  # the warm finish wandered off: finish cold instead
+            fine = self._fine_cold.run(x0, p, fixed=fix)
+            iterations += fine["iterations"]
+        return fine, iterations
 
     def _solve_incompressible(self, params, t0, raise_on_failure):
         sol = self.tea.solve(params.k, params.w, params.s, raise_on_failure=raise_on_failure)
