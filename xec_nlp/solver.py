@@ -6,8 +6,9 @@ only a change of structure (mesh size, grading, options) builds anew.
 
 The default XEC start is *mesh sequencing*: the TEA cap is solved first
 (three variables), the XEC problem is solved cold on a coarse mesh from that
-cap, and the coarse solution (primal values and multipliers) is interpolated
-onto the requested mesh, where IPOPT finishes from a warm start.  A cold start
+cap, and the solution (primal values and multipliers) is interpolated onto
+meshes 4x finer in turn up to the requested one, where IPOPT finishes from a
+warm start each time.  A cold start
 of a fine mesh from the cap spends its first iterations with hundreds of
 nearly active exclusion constraints and heavy inertia regularisation (MUMPS
 then slows down by orders of magnitude); the coarse stage takes those
@@ -219,6 +220,18 @@ class XECModel:
         return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold")
 
     @functools.cached_property
+    def _levels(self) -> list:
+        """Warm solvers of the intermediate meshes, 4x apart, between the
+        coarse and the fine one: a small foot (large k or b) is lost on a
+        32-segment mesh, and a 50x jump in n is a poor start."""
+        sizes, n = [], 4 * self.coarse_n
+        while n * 2 < self.n:
+            sizes.append(n)
+            n *= 4
+        opts = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
+        return [CompiledNLP(problems.xec_problem(m, self.grading), opts, f"xec_level_{m}") for m in sizes]
+
+    @functools.cached_property
     def _fine_cold(self) -> CompiledNLP:
         """Cold solver on the fine mesh: built only if a coarse or warm stage ever fails."""
         return CompiledNLP(self.nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_fine_cold")
@@ -242,7 +255,7 @@ class XECModel:
             sol.model, sol.params = "xec", params
             return sol
         if not params.incompressible:
-            self._warm, self._cold  # build (once) outside the timed region
+            self._warm, self._cold, self._levels  # build (once) outside the timed region
         t0 = time.perf_counter()
         if params.incompressible:
             return self._solve_incompressible(params, t0, raise_on_failure)
@@ -277,13 +290,17 @@ class XECModel:
             fine = self._fine_cold.run(problems.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R),
                                        p, fixed=fix)
             return fine, iterations + fine["iterations"]
-        x0, lam0 = problems.xec_transfer(cold.nlp.layout, res["x"], res["lam_g"], self.nlp.layout)
-        fine = self._warm.run(x0, p, lam0, fixed=fix)
-        iterations += fine["iterations"]
-        if not fine["success"]:  # the warm finish wandered off: finish cold instead
-            fine = self._fine_cold.run(x0, p, fixed=fix)
-            iterations += fine["iterations"]
-        return fine, iterations
+        layout, x, lam = cold.nlp.layout, res["x"], res["lam_g"]
+        for solver in self._levels + [self._warm]:
+            x0, lam0 = problems.xec_transfer(layout, x, lam, solver.nlp.layout)
+            res = solver.run(x0, p, lam0, fixed=fix)
+            iterations += res["iterations"]
+            if res["success"]:
+                layout, x, lam = solver.nlp.layout, res["x"], res["lam_g"]
+        if not res["success"]:  # the warm finish wandered off: finish cold instead
+            res = self._fine_cold.run(x0, p, fixed=fix)
+            iterations += res["iterations"]
+        return res, iterations
 
     def _solve_incompressible(self, params, t0, raise_on_failure):
         sol = self.tea.solve(params.k, params.w, params.s, raise_on_failure=raise_on_failure)
