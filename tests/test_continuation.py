@@ -11,19 +11,19 @@ from xec_nlp.cli import sweep_main
 from xec_nlp.continuation import continuation
 from xec_nlp.solution import ROW_FIELDS
 
-KS = list(np.geomspace(0.1, 200, 12))
+KS = list(np.geomspace(0.1, 200, 40))  # the paper's default sweep
 
 
 @pytest.fixture(scope="module")
 def sweeps():
-    model = xec_nlp.XECModel(n=100)
+    model = xec_nlp.XECModel(n=200)
     return continuation(KS, solver=model), continuation(KS, model="tea"), model
 
 
 def test_sweep_equals_cold_solves(sweeps):
     xec, _, model = sweeps
     assert xec.all_succeeded and [s.params.k for s in xec] == pytest.approx(KS)
-    for sol in list(xec)[::4]:
+    for sol in list(xec)[::8]:
         cold = model.solve(sol.params.k, 1.95)
         assert sol.energy == pytest.approx(cold.energy, abs=1e-9)
         assert sol.h == pytest.approx(cold.h, abs=1e-6)
