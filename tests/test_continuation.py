@@ -25,7 +25,9 @@ def test_sweep_equals_cold_solves(sweeps):
     assert xec.all_succeeded and [s.params.k for s in xec] == pytest.approx(KS)
     for sol in list(xec)[::8]:
         cold = model.solve(sol.params.k, 1.95)
-        assert sol.energy == pytest.approx(cold.energy, abs=1e-9)
+        # IPOPT stops at tol = 1e-10 on the scaled KKT error: energies of two
+        # converged runs differ by a few 1e-9 (bench_sweep.py: 2.6e-9 at most)
+        assert sol.energy == pytest.approx(cold.energy, abs=1e-8)
         assert sol.h == pytest.approx(cold.h, abs=1e-6)
 
 
