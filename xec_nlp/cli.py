@@ -205,3 +205,65 @@ def sweep_main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(sweep_main())
+
+
+def fit_main(argv=None) -> int:
+    """``xec-fit profile.csv [more.csv ...]``: fit (k, w) to side-view edge profiles."""
+    from . import fitting
+    p = argparse.ArgumentParser(prog="xec-fit", description=fit_main.__doc__)
+    p.add_argument("files", nargs="+", help="CSV files with columns x, z (edge points)")
+    p.add_argument("--unit", default="um", choices=("m", "mm", "um", "nm"), help="length unit of x, z")
+    p.add_argument("--library", help="profile library (.npz from a previous run or build_library)")
+    p.add_argument("--save-library", help="write the library built here to this .npz")
+    p.add_argument("--gamma", type=float, help="surface tension [N/m] for physical K and W")
+    p.add_argument("--out", default="fit_out", help="folder for the overlay plots")
+    args = p.parse_args(argv)
+    scale = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}[args.unit]
+    if args.library:
+        library = fitting.ProfileLibrary.load(args.library)
+    else:
+        print("building the default library (w 1.5..1.95 x k 0.1..100, n = 100) ...", file=sys.stderr)
+        library = fitting.build_library(np.geomspace(0.1, 100, 40), np.linspace(1.5, 1.95, 10), n=100)
+        if args.save_library:
+            library.save(args.save_library)
+    os.makedirs(args.out, exist_ok=True)
+    print("| file | k | w | R0 [" + args.unit + "] | similarity | note |")
+    print("|---|---|---|---|---|---|")
+    status = 0
+    for path in args.files:
+        try:
+            with open(path, newline="") as fh:
+                rows = list(csv.DictReader(fh))
+            x = np.array([float(r["x"]) for r in rows])
+            z = np.array([float(r["z"]) for r in rows])
+            fit = fitting.fit_profile(x, z, library, gamma=args.gamma, length_unit=scale)
+        except (ValueError, KeyError, OSError) as err:
+            print(f"| {path} | - | - | - | - | error: {err} |")
+            status = 1
+            continue
+        print(f"| {path} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
+              f"{fit.R0:.4g} | {fit.similarity:.2e} | {fit.message} |")
+        if fit.physical:
+            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
+        _overlay(fit, os.path.join(args.out, os.path.splitext(os.path.basename(path))[0] + "_fit.png"))
+    return status
+
+
+def _overlay(fit, path):
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for sign in (-1, 1):
+        ax.plot(sign * fit.data_profile[:, 0], fit.data_profile[:, 1], color="black", lw=1.5,
+                label="measured" if sign < 0 else None)
+        ax.plot(sign * fit.model_profile[:, 0], fit.model_profile[:, 1], "--", color="tab:red",
+                lw=1.5, label=f"XEC k={fit.k:.3g}, w={fit.w:.3f}" if sign < 0 else None)
+    ax.axhline(0, color="0.5", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("rho / R0")
+    ax.set_ylabel("z / R0")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
