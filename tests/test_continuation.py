@@ -1,7 +1,6 @@
 """Continuation sweep and the xec-sweep command."""
 import csv
 import math
-import os
 
 import numpy as np
 import pytest

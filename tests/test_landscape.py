@@ -1,6 +1,5 @@
 """Landscape queries: reduced Hessian, IFT sensitivities, bands."""
 import dataclasses
-import math
 import subprocess
 import sys
 

@@ -152,22 +152,3 @@ def profile_volume(rho, z):
     """Volume enclosed by the profile's surface of revolution and the substrate
     (curvature-corrected)."""
     return math.pi * float(np.sum(corrected_volume_terms(rho, z)))
-
-
-def tangent_angle_at_contact(profile):
-    """Angle [rad] between the substrate and the profile's first segment,
-    measured inside the liquid (the microscopic contact angle)."""
-    (r0, z0), (r1, z1) = profile[0], profile[1]
-    return float(np.arctan2(z1 - z0, r0 - r1))
-
-
-def detachment_index(profile, h, R, tol):
-    """First vertex index from which the profile lies on the cap's sphere.
-
-    A vertex counts as on the sphere when its distance to the centre exceeds
-    ``R`` by less than ``tol``.  Returns ``len(profile) - 1`` when only the top is.
-    """
-    c = h - R
-    dist = np.hypot(profile[:, 0], profile[:, 1] - c) - R
-    off = np.nonzero(dist > tol)[0]
-    return int(off[-1] + 1) if off.size else 0

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import geometry
 from .solution import Solution
-from .solver import TEAModel, XECModel, _cached_tea, _cached_xec
+from .solver import TEAModel, XECModel, _cached_tea, _cached_xec, _param_vector
 
 PARAMETERS = ("k", "w", "s", "b")
 OUTPUTS = ("h", "R", "contact_radius", "foot_volume", "energy")
@@ -73,10 +73,6 @@ def _model_for(solution: Solution, model=None):
 
 def _nlp_of(solution, model):
     return model.compiled.nlp if isinstance(model, TEAModel) else model.nlp
-
-
-def _param_vector(nlp, params):
-    return [getattr(params, name) for name in nlp.param_names]
 
 
 @dataclass
@@ -171,16 +167,16 @@ class ReducedHessian:
     basis: np.ndarray
     softest_mode: dict
     solution: Solution
+    blocks: dict
 
     def quadratic_band(self, eps: float) -> dict:
         """Half-widths in h and R of ``{U <= U_min + eps |U_min|}`` in the
         quadratic model (min of the quadratic form at a given h or R)."""
         budget = 2.0 * eps * abs(self.solution.energy)
-        layout_blocks = self._blocks
         out = {}
         inv = np.linalg.inv(self.matrix)
         for name in ("h", "R"):
-            c = self.basis[layout_blocks[name]].ravel()
+            c = self.basis[self.blocks[name]].ravel()
             out[name] = math.sqrt(budget * float(c @ inv @ c))
         return out
 
@@ -214,9 +210,7 @@ def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
     M = 0.5 * (M + M.T)
     values, vectors = np.linalg.eigh(M)
     soft = Z @ vectors[:, 0]
-    result = ReducedHessian(M, values, vectors, Z, _mode_dict(soft, nlp), solution)
-    result._blocks = nlp.blocks
-    return result
+    return ReducedHessian(M, values, vectors, Z, _mode_dict(soft, nlp), solution, nlp.blocks)
 
 
 def sensitivity(solution: Solution, model=None) -> dict:
@@ -365,7 +359,7 @@ def energy_band(k, w, s=1.0, b=None, eps=0.01, model="xec", n=200, points=10) ->
 
 
 def _secant(model, params, name, inside, outside, threshold, pts, iters=3):
-    (v0, u0, s0), (v1, u1, s1) = inside, outside
+    (v0, u0, s0), (v1, u1, _) = inside, outside
     for _ in range(iters):
         v = v0 + (threshold - u0) * (v1 - v0) / (u1 - u0)
         sol = constrained_profile(model, params, name, [v], s0)[0]
@@ -373,7 +367,7 @@ def _secant(model, params, name, inside, outside, threshold, pts, iters=3):
         if sol.energy < threshold:
             v0, u0, s0 = v, sol.energy, sol
         else:
-            v1, u1, s1 = v, sol.energy, sol
+            v1, u1 = v, sol.energy
     return v0 + (threshold - u0) * (v1 - v0) / (u1 - u0)
 
 
