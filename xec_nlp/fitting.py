@@ -220,13 +220,15 @@ def prepare_profile(x, z, substrate_fraction=0.12) -> MeasuredProfile:
 
 
 def curve_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
-    """Distance from each point ``(N, 2)`` to the polyline ``(M, 2)``."""
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    t = np.einsum("nmk,mk->nm", points[:, None, :] - a[None], ab) / np.maximum(np.sum(ab**2, 1), 1e-300)
-    t = np.clip(t, 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    return np.min(np.linalg.norm(points[:, None, :] - closest, axis=-1), axis=1)
+    """Distance from each point ``(N, 2)`` to the polyline ``(M, 2)`` (N x M
+    matrix products, no (N, M, 2) temporaries)."""
+    a, ab = polyline[:-1], np.diff(polyline, axis=0)
+    ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    dot = points @ ab.T - np.sum(a * ab, axis=1)                      # (p - a) . ab
+    pa2 = np.sum(points**2, axis=1)[:, None] - 2.0 * points @ a.T + np.sum(a * a, axis=1)
+    t = np.clip(dot / ab2, 0.0, 1.0)
+    d2 = pa2 - 2.0 * t * dot + t * t * ab2
+    return np.sqrt(np.maximum(np.min(d2, axis=1), 0.0))
 
 
 def _smooth_side(rho, z, cz, apex_z, per_bin=3):
@@ -271,7 +273,7 @@ class ProfileFit:
     physical: dict | None = None   # K [Pa] and W [N/m] when gamma is given
 
 
-def _levenberg_marquardt(residual, theta, max_iter):
+def _levenberg_marquardt(residual, theta, max_iter, tol=1e-4):
     """Minimise |r(theta)|^2 over theta = (log k, w), Jacobian by forward differences."""
     r, sol = residual(theta, None)
     lam = 1e-3
@@ -292,7 +294,7 @@ def _levenberg_marquardt(residual, theta, max_iter):
                 theta, r, sol, lam, improved = trial, r_new, sol_new, max(lam / 3, 1e-7), True
                 break
             lam *= 4
-        if not improved or np.max(np.abs(delta)) < 1e-6:
+        if not improved or np.max(np.abs(delta)) < tol:
             break
     return theta, r, sol, J
 
