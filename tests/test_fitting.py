@@ -10,30 +10,32 @@ from xec_nlp import fitting
 
 @pytest.fixture(scope="module")
 def library():
-    return fitting.build_library(np.geomspace(0.1, 100, 30), np.linspace(1.5, 1.95, 8), n=100)
+    return fitting.build_library(np.geomspace(0.1, 100, 30), np.linspace(1.5, 1.95, 8), n=200)
 
 
 @pytest.fixture(scope="module")
 def model():
-    return xec_nlp.XECModel(n=100)
+    return xec_nlp.XECModel(n=200)
 
 
-CASES = [(0.37, 1.62, 1), (2.3, 1.81, 2), (13.0, 1.58, 3), (45.0, 1.9, 4)]
+CASES = [(0.37, 1.62, 1), (2.3, 1.81, 2), (13.0, 1.58, 3), (28.0, 1.7, 4)]
 
 
-@pytest.mark.parametrize("k, w, seed", CASES)
-def test_recovers_k_w_R0_from_synthetic_side_view(library, model, k, w, seed):
-    rng = np.random.default_rng(seed)
+def synthetic(model, library, k, w, rng):
     sol = model.solve(k, w, b=library.b_over_k * k)
     R0 = rng.uniform(10, 60)
     x, z = fitting.synthetic_edge(sol.profile, R0=R0, tilt_deg=rng.uniform(-2, 2),
                                   shift=rng.uniform(-50, 50, 2), noise=0.005, rng=rng)
+    return x, z, R0
+
+
+@pytest.mark.parametrize("k, w, seed", CASES)
+def test_recovers_k_w_R0_from_synthetic_side_view(library, model, k, w, seed):
+    x, z, R0 = synthetic(model, library, k, w, np.random.default_rng(seed))
     fit = fitting.fit_profile(x, z, library, model=model, gamma=0.02)
     assert fit.success
     assert abs(fit.k - k) / k < 0.10, (fit.k, k)
-    # the issue asks for 0.02; at large k, where only the small foot carries w,
-    # 0.5 % noise leaves about 0.025 (k = 45): a known shortfall, see the README
-    assert abs(fit.w - w) < (0.02 if k < 20 else 0.04), (fit.w, w)
+    assert abs(fit.w - w) < 0.02, (fit.w, w)
     assert abs(fit.R0 - R0) / R0 < 0.01
     # the continuous refinement beats the nearest library node
     node_err = abs(np.log(fit.library_k / k)) + abs(fit.library_w - w)
@@ -41,6 +43,22 @@ def test_recovers_k_w_R0_from_synthetic_side_view(library, model, k, w, seed):
     assert fit_err < node_err
     assert fit.k_std > 0 and fit.w_std > 0
     assert fit.physical["K_Pa"] == pytest.approx(fit.k * 0.02 / (fit.R0 * 1e-6))
+
+
+@pytest.mark.parametrize("k, w", [(45.0, 1.9), (48.0, 1.78)])
+def test_large_k_over_noise_draws(library, model, k, w):
+    """At k ~ 50 only a thin foot carries w.  Over six noise draws the error in
+    w has a median below the issue's 0.02 but single draws reach 0.025 (k = 45,
+    w = 1.9) and 0.038 (k = 48, w = 1.78), 2-4 times the reported w_std: a
+    known shortfall, stated in the README.  k and R0 stay well within spec."""
+    errors = []
+    for seed in range(6):
+        x, z, R0 = synthetic(model, library, k, w, np.random.default_rng(seed))
+        fit = fitting.fit_profile(x, z, library, model=model)
+        errors.append(abs(fit.w - w))
+        assert abs(fit.k - k) / k < 0.10, (fit.k, k, seed)
+        assert abs(fit.R0 - R0) / R0 < 0.01
+    assert np.median(errors) < 0.02 and max(errors) < 0.04, errors
 
 
 def test_library_round_trips(library, tmp_path):
@@ -63,7 +81,7 @@ def test_dask_executor_builds_the_same_library(library):
     distributed = pytest.importorskip("distributed")
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=2,
                             dashboard_address=None) as client:
-        lib = fitting.build_library(library.ks[:6], library.ws[:2], n=100, executor=client.get_executor())
+        lib = fitting.build_library(library.ks[:6], library.ws[:2], n=200, executor=client.get_executor())
     assert np.allclose(lib.profiles, library.profiles[:2, :6], atol=1e-7)
 
 
