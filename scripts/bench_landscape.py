@@ -8,7 +8,7 @@ import statistics
 import time
 
 import xec_nlp
-from xec_nlp import landscape
+from xec_nlp import bands, landscape
 
 
 def main():
@@ -16,11 +16,11 @@ def main():
     print("|---|---|---|---|---|")
     for k in (0.3, 3.0, 30.0):
         for eps in (0.01, 0.1):
-            landscape.energy_band(k, 1.95, eps=eps, n=200)  # builds the model and derivatives once
+            bands.energy_band(k, 1.95, eps=eps, n=200)  # builds the model and derivatives once
             times, band = [], None
             for _ in range(3):
                 t0 = time.perf_counter()
-                band = landscape.energy_band(k, 1.95, eps=eps, n=200)
+                band = bands.energy_band(k, 1.95, eps=eps, n=200)
                 times.append(time.perf_counter() - t0)
             print(f"| XEC band eps={eps:g} | {k:g} | - | {statistics.median(times):.2f} | {band.solves} |",
                   flush=True)

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from xec_nlp.landscape import energy_band
+from xec_nlp.bands import energy_band
 
 
 def main(argv=None):

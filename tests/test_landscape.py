@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
+from xec_nlp import bands
 from xec_nlp import landscape as L
 from xec_nlp.solver import _tea_energy_on_manifold
 
@@ -63,7 +64,7 @@ def test_sensitivity_refuses_a_degenerate_active_set(tight):
 
 @pytest.mark.parametrize("model", ["tea", "xec"])
 def test_quadratic_band_matches_exact_band(model):
-    band = L.energy_band(1.0, 1.95, eps=1e-3, model=model, n=100)
+    band = bands.energy_band(1.0, 1.95, eps=1e-3, model=model, n=100)
     quad = L.reduced_hessian(band.minimum).quadratic_band(1e-3)
     for name, (lo, hi) in (("h", band.h_range), ("R", band.R_range)):
         assert (hi - lo) / (2 * quad[name]) == pytest.approx(1.0, rel=0.1)

@@ -9,7 +9,9 @@ Quickstart::
 Modules, one room each: :mod:`~xec_nlp.params` (parameters, units),
 :mod:`~xec_nlp.geometry`, :mod:`~xec_nlp.energy`, :mod:`~xec_nlp.problems`
 (NLP assembly), :mod:`~xec_nlp.solver` (IPOPT), :mod:`~xec_nlp.solution`,
-:mod:`~xec_nlp.continuation` (sweeps in k), :mod:`~xec_nlp.reference`
+:mod:`~xec_nlp.continuation` (sweeps in k), :mod:`~xec_nlp.landscape`
+(reduced Hessian, sensitivities), :mod:`~xec_nlp.bands` (eps-bands),
+:mod:`~xec_nlp.fitting` (profile library, fits), :mod:`~xec_nlp.reference`
 (independent continuum solution), :mod:`~xec_nlp.plotting` (figures).
 """
 
@@ -17,10 +19,15 @@ from .params import Params, Units, b_over_k_from_poisson
 from .solution import Solution, SolverError
 from .solver import TEAModel, XECModel, solve_tea, solve_xec
 from .continuation import Sweep, continuation  # noqa: E402  (function shadows the module name)
+from .landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
+from .bands import energy_band
+from .fitting import build_library, fit_profile
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
-    "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "Sweep", "__version__",
+    "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "Sweep",
+    "reduced_hessian", "sensitivity", "DegenerateActiveSetError", "energy_band",
+    "build_library", "fit_profile", "__version__",
 ]

@@ -112,7 +112,7 @@ def plot_cap_geometry(xec_table, tea_table=None, ax=None):
 def plot_tea_landscape(k, w, s=1.0, ax=None, levels=40):
     """TEA energy over (h, R) with the volume-constraint curve (red) and the
     constrained minimiser (the paper's Fig. 3E)."""
-    from .landscape import tea_energy_map
+    from .bands import tea_energy_map
     from .solver import solve_tea
     ax = _axes(ax)
     h, R, U = tea_energy_map(k, w, s)
