@@ -85,3 +85,13 @@ def test_band_script_runs(tmp_path):
     for name in ("bands.csv", "tea_landscape.png", "band_plane.png", "h_bands.png", "R_bands.png"):
         assert (out / name).stat().st_size > 0
     assert len((out / "bands.csv").read_text().splitlines()) == 1 + 2 * 2
+
+
+def test_fixing_an_unknown_variable_is_refused():
+    model = xec_nlp.XECModel(n=32)
+    with pytest.raises(ValueError, match="not a scalar variable"):
+        model.solve(1.0, 1.95, fix={"rho": 1.0})
+    with pytest.raises(ValueError, match="must be finite and > 0"):
+        model.solve(1.0, 1.95, fix={"h": float("nan")})
+    held = model.solve(1.0, 1.95, fix={"h": 0.9})
+    assert held.h == 0.9 and held.success

@@ -72,7 +72,14 @@ class CompiledNLP:
         lbx, ubx = nlp.lbx, nlp.ubx
         if fixed:
             lbx, ubx, x0 = lbx.copy(), ubx.copy(), np.array(x0, dtype=float)
+            scalars = [name for name, sl in nlp.blocks.items() if sl.stop - sl.start == 1]
             for name, value in fixed.items():
+                if name not in scalars:
+                    raise ValueError(f"fix: {name!r} is not a scalar variable of the "
+                                     f"{nlp.kind.upper()} problem; use one of {scalars}")
+                value = float(value)
+                if not (np.isfinite(value) and value > 0):
+                    raise ValueError(f"fix: {name} = {value} must be finite and > 0")
                 lbx[nlp.blocks[name]] = ubx[nlp.blocks[name]] = x0[nlp.blocks[name]] = value
         args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
         if lam_g0 is not None:
