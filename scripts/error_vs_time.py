@@ -6,7 +6,8 @@ continuum reference (meniscus shooting, cross-checked by Richardson
 extrapolation of the NLP), against wall time, for cold solves, warm-started
 solves (from the solution at 1.1 k) and, side by side, IPOPT with a
 limited-memory quasi-Newton Hessian instead of the exact one (n <= --qn-max),
-plus a graded mesh (shorter segments in the foot).  Writes error_vs_time.md,
+plus graded meshes (shorter segments in the foot), one of them with a
+16-segment first stage.  Writes error_vs_time.md,
 error_vs_time.csv and error_vs_time.png.
 
     python scripts/error_vs_time.py --out accuracy_out
@@ -49,6 +50,7 @@ def main(argv=None):
     rows = []
     refs = {k: solve_reference(k, 1.95) for k in args.ks}
     methods = [("exact", {}, 0.0), ("graded", {}, args.grading),
+               ("graded-4, coarse 16", {"coarse_n": 16}, 4.0),
                ("quasi-Newton", {"hessian_approximation": "limited-memory", "max_iter": 3000,
                                  "tol": 1e-9}, 0.0)]
     with open(os.path.join(args.out, "error_vs_time.csv"), "w", newline="") as fh:
@@ -153,6 +155,7 @@ def plot(rows, refs, args):
     fig, ax = plt.subplots(figsize=(7, 5))
     colors = dict(zip(refs, plt.cm.tab10.colors))
     styles = {("exact", "cold"): "-o", ("exact", "warm"): ":o", ("graded", "cold"): "--s",
+              ("graded-4, coarse 16", "cold"): "-D",
               ("quasi-Newton", "cold"): "-.^"}
     for (method, start), style in styles.items():
         for k in refs:

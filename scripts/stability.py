@@ -52,6 +52,8 @@ def main(argv=None):
     ap.add_argument("--ks", type=float, nargs="+", default=KS)
     ap.add_argument("--ws", type=float, nargs="+", default=WS)
     ap.add_argument("--bk", type=float, nargs="+", default=BK)
+    ap.add_argument("--grading", type=float, default=0.0, help="mesh grading of the XEC models")
+    ap.add_argument("--coarse-n", type=int, default=32, help="segments of the first (cold) stage")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     rows = []
@@ -61,7 +63,7 @@ def main(argv=None):
         writer.writeheader()
         teas = {(k, w): xec_nlp.solve_tea(k, w) for k in args.ks for w in args.ws}
         for n in args.ns:
-            model = xec_nlp.XECModel(n=n)
+            model = xec_nlp.XECModel(n=n, grading=args.grading, coarse_n=args.coarse_n)
             for k in args.ks:
                 for w in args.ws:
                     for bk in args.bk:
