@@ -52,6 +52,7 @@ class KKTFunctions:
         self.g_p = ca.Function("g_p", [x, p], [ca.jacobian(g, p)])
         self.lag_p = ca.Function("L_p", [x, p, lam], [ca.gradient(lag, p)])
         self.f_x = ca.Function("f_x", [x, p], [ca.gradient(f, x)])
+        self.g = ca.Function("g", [x, p], [g])
         self.nlp = nlp
 
 
@@ -91,8 +92,7 @@ def active_set(solution: Solution, nlp, weak_tol=1e-7) -> ActiveSet:
     point iterates end with ``slack * multiplier ~ mu``); it is weakly active,
     and the derivatives are not defined, when both are below ``weak_tol``.
     """
-    g = np.asarray(ca.Function("g", [nlp.x, nlp.p], [nlp.g])(
-        solution.x, _param_vector(nlp, solution.params))).ravel()
+    g = np.asarray(kkt_functions(nlp).g(solution.x, _param_vector(nlp, solution.params))).ravel()
     equality = nlp.lbg == nlp.ubg
     slack = np.minimum(np.abs(g - nlp.lbg), np.abs(nlp.ubg - g))
     lam = np.abs(solution.lam_g)
@@ -253,7 +253,7 @@ def kkt_residuals(solution: Solution, model=None) -> dict:
     nlp = _nlp_of(solution, model)
     fun = kkt_functions(nlp)
     p = _param_vector(nlp, solution.params)
-    g = np.asarray(ca.Function("g", [nlp.x, nlp.p], [nlp.g])(solution.x, p)).ravel()
+    g = np.asarray(fun.g(solution.x, p)).ravel()
     viol = np.concatenate([nlp.lbg - g, g - nlp.ubg, nlp.lbx - solution.x, solution.x - nlp.ubx])
     J = fun.jac(solution.x, p)
     grad = np.asarray(fun.f_x(solution.x, p)).ravel() + np.asarray(

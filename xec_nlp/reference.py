@@ -77,14 +77,14 @@ def _shooting(tol: float):
     G = ca.Function("G", [unknown, cap], [residual])
     rf = ca.rootfinder("rf", "newton", G, {"abstol": 1e-10, "abstolStep": 1e-12, "max_iter": 60, "error_on_fail": True})
     shape = ca.Function("shape", [unknown, cap], [areaT, zT, top])
-    return rf, shape, G
+    return rf, shape
 
 
 @functools.lru_cache(maxsize=4)
 def _evaluator(tol: float) -> ca.Function:
     """(h R, meniscus guess, k w s b theta) -> energy, gradient, Hessian in (h, R),
     meniscus unknowns, foot volume, tangent height and the four terms."""
-    rf, shape, _ = _shooting(tol)
+    rf, shape = _shooting(tol)
     hr, guess, par = ca.MX.sym("hr", 2), ca.MX.sym("guess", 3), ca.MX.sym("par", 5)
     h, R = hr[0], hr[1]
     k, w, s, b, theta = (par[i] for i in range(5))
