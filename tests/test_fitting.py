@@ -47,18 +47,17 @@ def test_recovers_k_w_R0_from_synthetic_side_view(library, model, k, w, seed):
 
 @pytest.mark.parametrize("k, w", [(45.0, 1.9), (48.0, 1.78)])
 def test_large_k_over_noise_draws(library, model, k, w):
-    """At k ~ 50 only a thin foot carries w.  Over six noise draws the error in
-    w has a median below the issue's 0.02 but single draws reach 0.025 (k = 45,
-    w = 1.9) and 0.038 (k = 48, w = 1.78), 2-4 times the reported w_std: a
-    known shortfall, stated in the README.  k and R0 stay well within spec."""
-    errors = []
+    """At k ~ 50 only a thin foot carries w, and single draws miss it by up to
+    about 0.03 with 0.5 % noise: more than the issue's 0.02, so the reported
+    w_std must say so (the issue's rule: error <= 2.5 sigma, sigma <= 2.5 x
+    the tolerance).  k and R0 stay within 10 % and 1 %."""
     for seed in range(6):
         x, z, R0 = synthetic(model, library, k, w, np.random.default_rng(seed))
         fit = fitting.fit_profile(x, z, library, model=model)
-        errors.append(abs(fit.w - w))
+        assert abs(fit.w - w) < 0.02 or (abs(fit.w - w) <= 2.5 * fit.w_std and fit.w_std <= 0.05), \
+            (seed, fit.w, fit.w_std)
         assert abs(fit.k - k) / k < 0.10, (fit.k, k, seed)
         assert abs(fit.R0 - R0) / R0 < 0.01
-    assert np.median(errors) < 0.02 and max(errors) < 0.04, errors
 
 
 def test_library_round_trips(library, tmp_path):
@@ -91,33 +90,47 @@ def test_bad_profiles_get_clear_errors(library):
     with pytest.raises(ValueError, match="NaN"):
         fitting.fit_profile(np.r_[np.arange(50.0), np.nan], np.zeros(51), library)
     rng = np.random.default_rng(0)
-    with pytest.raises(ValueError, match="no visible substrate"):
+    with pytest.raises(ValueError, match="do not trace an edge"):
         fitting.fit_profile(rng.normal(size=100), rng.normal(size=100), library)
     sol = xec_nlp.solve_xec(2.0, 1.8, n=64)
     x, z = fitting.synthetic_edge(sol.profile, noise=0.001, rng=1)
-    with pytest.raises(ValueError, match="positive volume|no visible substrate|cap is not resolved"):
-        fitting.fit_profile(x, -z, library)
+    with pytest.raises(ValueError, match="z points down"):
+        fitting.fit_profile(x, -z, library, z_down=False)
 
 
 def test_far_outside_the_library_says_so(library, model):
     sol = model.solve(0.02, 1.3, b=library.b_over_k * 0.02)
     x, z = fitting.synthetic_edge(sol.profile, noise=0.002, rng=3)
     fit = fitting.fit_profile(x, z, library, model=model)
-    assert "outside the library range" in fit.message and "nearest corner" in fit.message
+    assert "outside the library range" in fit.message and "nearest library node" in fit.message
+    assert abs(fit.k / 0.02 - 1) < 0.10 and abs(fit.w - 1.3) < 0.02   # not bounded by the library
 
 
 def test_xec_fit_command(library, model, tmp_path, capsys):
     from xec_nlp.cli import fit_main
     lib_path = tmp_path / "lib.npz"
     library.save(lib_path)
-    sol = model.solve(3.0, 1.8, b=library.b_over_k * 3.0)
-    x, z = fitting.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=5)
-    csv_path = tmp_path / "drop.csv"
-    with open(csv_path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["x", "z"])
-        writer.writerows(zip(x, z))
-    assert fit_main([str(csv_path), "--library", str(lib_path), "--out", str(tmp_path / "out")]) == 0
-    out = capsys.readouterr().out
-    assert "drop.csv" in out and "| file | k | w |" in out
-    assert (tmp_path / "out" / "drop_fit.png").stat().st_size > 0
+    paths = []
+    for i, (k, w) in enumerate([(3.0, 1.8), (6.0, 1.85)]):
+        sol = model.solve(k, w, b=library.b_over_k * k)
+        x, z = fitting.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=5 + i)
+        path = tmp_path / f"drop{i}.csv"
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["x", "z"])
+            writer.writerows(zip(x, z))
+        paths.append(str(path))
+    out = tmp_path / "out"
+    assert fit_main(paths + ["--library", str(lib_path), "--out", str(out), "--population",
+                             "--K", "2000"]) == 0
+    text = capsys.readouterr().out
+    assert "drop0.csv" in text and "| file | k | w |" in text and "gamma =" in text
+    assert (out / "drop0_fit.png").stat().st_size > 0 and (out / "population.png").exists()
+    with open(out / "fits.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 and abs(float(rows[0]["k"]) / 3.0 - 1) < 0.1
+    # --resume skips what is done; a missing file is a usage error before any work
+    assert fit_main(paths + ["--library", str(lib_path), "--out", str(out), "--resume"]) == 0
+    with pytest.raises(SystemExit) as exc:
+        fit_main([str(tmp_path / "missing.csv"), "--library", str(lib_path)])
+    assert exc.value.code == 2

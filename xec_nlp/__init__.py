@@ -11,7 +11,7 @@ Modules, one room each: :mod:`~xec_nlp.params` (parameters, units),
 (NLP assembly), :mod:`~xec_nlp.solver` (IPOPT), :mod:`~xec_nlp.solution`,
 :mod:`~xec_nlp.continuation` (sweeps in k), :mod:`~xec_nlp.landscape`
 (reduced Hessian, sensitivities), :mod:`~xec_nlp.bands` (eps-bands),
-:mod:`~xec_nlp.fitting` (profile library, fits), :mod:`~xec_nlp.reference`
+:mod:`~xec_nlp.measure` (images, edges, library, fits, populations), :mod:`~xec_nlp.reference`
 (independent continuum solution), :mod:`~xec_nlp.plotting` (figures).
 """
 
@@ -21,7 +21,8 @@ from .solver import TEAModel, XECModel, solve_tea, solve_xec
 from .continuation import Sweep, continuation  # noqa: E402  (function shadows the module name)
 from .landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
 from .bands import energy_band
-from .fitting import build_library, fit_profile
+from .measure import (build_library, edges_from_image, fit_image, fit_population, fit_profile,
+                      level_edge)
 
 __version__ = "0.1.0"
 
@@ -29,5 +30,6 @@ __all__ = [
     "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
     "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "Sweep",
     "reduced_hessian", "sensitivity", "DegenerateActiveSetError", "energy_band",
-    "build_library", "fit_profile", "__version__",
+    "build_library", "fit_profile", "fit_image", "edges_from_image", "fit_population",
+    "level_edge", "__version__",
 ]

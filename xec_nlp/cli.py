@@ -207,63 +207,172 @@ if __name__ == "__main__":
     raise SystemExit(sweep_main())
 
 
-def fit_main(argv=None) -> int:
-    """``xec-fit profile.csv [more.csv ...]``: fit (k, w) to side-view edge profiles."""
-    from . import fitting
-    p = argparse.ArgumentParser(prog="xec-fit", description=fit_main.__doc__)
-    p.add_argument("files", nargs="+", help="CSV files with columns x, z (edge points)")
-    p.add_argument("--unit", default="um", choices=("m", "mm", "um", "nm"), help="length unit of x, z")
-    p.add_argument("--library", help="profile library (.npz from a previous run or build_library)")
-    p.add_argument("--save-library", help="write the library built here to this .npz")
-    p.add_argument("--gamma", type=float, help="surface tension [N/m] for physical K and W")
-    p.add_argument("--out", default="fit_out", help="folder for the overlay plots")
-    args = p.parse_args(argv)
-    scale = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}[args.unit]
-    if args.library:
-        library = fitting.ProfileLibrary.load(args.library)
-    else:
-        print("building the default library (w 1.5..1.95 x k 0.1..100, n = 100) ...", file=sys.stderr)
-        library = fitting.build_library(np.geomspace(0.1, 100, 40), np.linspace(1.5, 1.95, 10), n=100)
-        if args.save_library:
-            library.save(args.save_library)
-    os.makedirs(args.out, exist_ok=True)
-    print("| file | k | w | R0 [" + args.unit + "] | similarity | note |")
-    print("|---|---|---|---|---|---|")
-    status = 0
-    for path in args.files:
-        try:
+IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg")
+UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
+FIT_FIELDS = ("file", "k", "k_std", "w", "w_std", "R0", "R0_std", "residual_rms", "noise",
+              "n_points", "contact_angle_left", "contact_angle_right", "K_Pa", "K_Pa_std",
+              "W_N_per_m", "W_std", "success", "message", "warnings")
+
+
+def _fit_parser():
+    p = argparse.ArgumentParser(
+        prog="xec-fit",
+        description="Fit the XEC model (k, w, R0) to side views of adhered spheres: CSV files of "
+                    "edge points (columns x, z) or images (PNG, TIFF, BMP, JPEG). Writes fits.csv "
+                    "(one row per file, as each finishes) and an overlay PNG per file. "
+                    "Exit status: 0 all fitted, 1 some file failed, 2 bad usage.")
+    p.add_argument("files", nargs="+", help="CSV edge files or images")
+    p.add_argument("--unit", default="um", choices=tuple(UNITS),
+                   help="length unit of CSV coordinates and of --pixel-size (default um)")
+    p.add_argument("--pixel-size", type=float, help="pixel size of the images, in --unit")
+    p.add_argument("--z-down", choices=("auto", "yes", "no"), default="auto",
+                   help="CSV z points down (image rows)? default: detected")
+    p.add_argument("--library", help="profile library .npz (default: the cached default library, "
+                                     "k 0.05-500, w 1.0-1.98)")
+    p.add_argument("--gamma", type=float, help="surface tension [N/m]: K [Pa] and W [N/m] per file")
+    p.add_argument("--population", action="store_true",
+                   help="fit gamma and W of the material from all files (needs --K)")
+    p.add_argument("--K", type=float, help="rigidity K of the material [Pa] (with --population)")
+    p.add_argument("--workers", type=int, default=1, help="processes for many files (default 1)")
+    p.add_argument("--resume", action="store_true", help="skip files already in fits.csv")
+    p.add_argument("--out", default="fit_out", help="output folder")
+    return p
+
+
+def _fit_one(path, library, args_dict):
+    """Fit one file (runs in a worker); returns (row, fit or None, error or None)."""
+    from .measure import fit as fit_mod
+    unit = UNITS[args_dict["unit"]]
+    try:
+        if path.lower().endswith(IMAGE_SUFFIXES):
+            from .measure.image import fit_image
+            fit = fit_image(path, args_dict["pixel_size"], library, gamma=args_dict["gamma"],
+                            length_unit=unit)
+        else:
             with open(path, newline="") as fh:
                 rows = list(csv.DictReader(fh))
+            if not rows or "x" not in rows[0] or "z" not in rows[0]:
+                raise ValueError("a CSV needs columns x and z")
             x = np.array([float(r["x"]) for r in rows])
             z = np.array([float(r["z"]) for r in rows])
-            fit = fitting.fit_profile(x, z, library, gamma=args.gamma, length_unit=scale)
-        except (ValueError, KeyError, OSError) as err:
-            print(f"| {path} | - | - | - | - | error: {err} |")
-            status = 1
-            continue
-        print(f"| {path} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
-              f"{fit.R0:.4g} | {fit.similarity:.2e} | {fit.message} |")
-        if fit.physical:
-            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
-        _overlay(fit, os.path.join(args.out, os.path.splitext(os.path.basename(path))[0] + "_fit.png"))
+            fit = fit_mod.fit_profile(x, z, library, gamma=args_dict["gamma"], length_unit=unit,
+                                      z_down=args_dict["z_down"])
+    except (ValueError, KeyError, OSError) as err:
+        return {"file": path, "success": False, "message": f"error: {err}"}, None, str(err)
+    row = {"file": path, **fit.row()}
+    emap = getattr(fit, "edge_map", None)
+    if emap is not None:
+        row["contact_angle_left"], row["contact_angle_right"] = emap.contact_angles
+    _overlay(fit, path, os.path.join(args_dict["out"], os.path.splitext(os.path.basename(path))[0]
+                                     + "_fit.png"))
+    return row, fit, None
+
+
+def fit_main(argv=None) -> int:
+    """``xec-fit``: see ``xec-fit --help``."""
+    from .measure import library as lib_mod
+    from .measure.population import fit_population
+    from .progress import progress
+    parser = _fit_parser()
+    args = parser.parse_args(argv)
+    for path in args.files:
+        if not os.path.exists(path):
+            parser.error(f"file {path} does not exist")
+    images = [f for f in args.files if f.lower().endswith(IMAGE_SUFFIXES)]
+    if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
+        parser.error("--pixel-size (> 0, in --unit) is needed for images")
+    if args.gamma is not None and not (math.isfinite(args.gamma) and args.gamma > 0):
+        parser.error(f"--gamma = {args.gamma} must be > 0 [N/m]")
+    if args.population and not (args.K and math.isfinite(args.K) and args.K > 0):
+        parser.error("--population needs --K > 0 [Pa]")
+    if args.workers < 1:
+        parser.error("--workers must be >= 1")
+    if args.library and not os.path.exists(args.library):
+        parser.error(f"--library {args.library} does not exist")
+    library = lib_mod.ProfileLibrary.load(args.library) if args.library else lib_mod.default_library()
+    os.makedirs(args.out, exist_ok=True)
+    csv_path = os.path.join(args.out, "fits.csv")
+    done = set()
+    if args.resume and os.path.exists(csv_path):
+        with open(csv_path, newline="") as fh:
+            done = {r["file"] for r in csv.DictReader(fh)}
+    elif os.path.exists(csv_path):
+        os.remove(csv_path)
+    todo = [f for f in args.files if f not in done]
+    opts = {"unit": args.unit, "pixel_size": args.pixel_size, "gamma": args.gamma, "out": args.out,
+            "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
+    new = not os.path.exists(csv_path)
+    status, fits = 0, []
+    print(f"| file | k | w | R0 [{args.unit}] | rms / noise | note |")
+    print("|---|---|---|---|---|---|")
+    with open(csv_path, "a", newline="") as fh, progress(total=len(todo), desc="fits") as bar:
+        writer = csv.DictWriter(fh, fieldnames=FIT_FIELDS, extrasaction="ignore")
+        if new:
+            writer.writeheader()
+        if args.workers > 1 and len(todo) > 1:
+            import concurrent.futures
+            with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
+                results = (f.result() for f in concurrent.futures.as_completed(
+                    [pool.submit(_fit_one, path, library, opts) for path in todo]))
+                status, fits = _report(results, writer, fh, bar)
+        else:
+            status, fits = _report((_fit_one(path, library, opts) for path in todo), writer, fh, bar)
+    if args.population:
+        if not fits:
+            print("xec-fit: no fit succeeded: no population fit", file=sys.stderr)
+            return 1
+        pop = fit_population(fits, args.K, length_unit=UNITS[args.unit])
+        print(f"\npopulation of {len(fits)} spheres: gamma = {1e3 * pop.gamma:.2f} ± "
+              f"{1e3 * pop.gamma_std:.2f} mN/m, W = {1e3 * pop.W:.2f} ± {1e3 * pop.W_std:.2f} mN/m "
+              f"(Birge ratio {pop.birge_ratio:.2f})")
+        from . import plotting
+        import matplotlib
+        matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
+        ax = plotting.plot_population(pop)
+        ax.figure.tight_layout()
+        ax.figure.savefig(os.path.join(args.out, "population.png"), dpi=120)
+    print(f"wrote {csv_path}", file=sys.stderr)
     return status
 
 
-def _overlay(fit, path):
+def _report(results, writer, fh, bar):
+    status, fits = 0, []
+    for row, fit, err in results:
+        writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+        fh.flush()
+        bar.update(1)
+        if err is not None:
+            print(f"| {row['file']} | - | - | - | - | error: {err} |")
+            status = 1
+            continue
+        fits.append(fit)
+        note = "; ".join([fit.message] + fit.warnings)
+        print(f"| {row['file']} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
+              f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.residual_rms / max(fit.noise, 1e-300):.2f} | {note} |")
+        if fit.physical:
+            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
+    return status, fits
+
+
+def _overlay(fit, source, path):
+    """The model over the raw edge points (and over the image, for images)."""
     import matplotlib
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for sign in (-1, 1):
-        ax.plot(sign * fit.data_profile[:, 0], fit.data_profile[:, 1], color="black", lw=1.5,
-                label="measured" if sign < 0 else None)
-        ax.plot(sign * fit.model_profile[:, 0], fit.model_profile[:, 1], "--", color="tab:red",
-                lw=1.5, label=f"XEC k={fit.k:.3g}, w={fit.w:.3f}" if sign < 0 else None)
-    ax.axhline(0, color="0.5", lw=0.8)
-    ax.set_aspect("equal")
-    ax.set_xlabel("rho / R0")
-    ax.set_ylabel("z / R0")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from . import plotting
+    emap = getattr(fit, "edge_map", None)
+    if emap is not None:
+        ax = plotting.plot_edge_map(emap, image=source, fit=fit)
+    else:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        e = fit.edge
+        ax.plot(e.points[:, 0], e.points[:, 1], ".", ms=1.5, color="0.3", label="edge points (levelled)")
+        curve = fit.model_curve()
+        ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1.2,
+                label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.3f}±{fit.w_std:.3f}")
+        ax.set_xlim(e.points[:, 0].min(), e.points[:, 0].max())
+        ax.set_aspect("equal")
+        ax.legend(fontsize=7)
+    ax.figure.tight_layout()
+    ax.figure.savefig(path, dpi=120)
+    plt.close(ax.figure)

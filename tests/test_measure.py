@@ -1,0 +1,209 @@
+"""Measurement: edge ingestion, image edges, fits with honest errors, populations.
+
+Test data come from two generators that share no code with the fit
+(xec_nlp.measure.synthetic): edge points sampled the way detectors give them,
+and rendered brightfield images.  Profiles are solved at n = 400; the fits
+use n = 100 models, so the data are not the fit's own discretisation.
+"""
+import math
+import os
+import warnings
+
+import numpy as np
+import pytest
+
+import xec_nlp
+from xec_nlp.measure import edges, library as lib_mod, synthetic as syn
+from xec_nlp.measure.fit import fit_profile
+from xec_nlp.measure.population import fit_population
+
+pytest.importorskip("skimage")
+
+B_OVER_K = lib_mod.b_over_k_from_poisson(lib_mod.PAPER_NU)
+
+
+@pytest.fixture(scope="module")
+def library():
+    return lib_mod.build_library(np.geomspace(0.05, 500, 25), np.linspace(1.0, 1.98, 8), n=100)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return xec_nlp.XECModel(n=100)
+
+
+def truth(k, w):
+    return xec_nlp.solve_xec(k, w, b=B_OVER_K * k, n=400).profile
+
+
+def within(fit, k, w, R0, k_tol=0.10, w_tol=0.02, R0_tol=0.01):
+    """The issue's tolerances, or an error within 2.5 sigma with sigma at
+    most 2.5 times the tolerance where the data cannot pin the value."""
+    ok_k = abs(fit.k / k - 1) < k_tol or (abs(fit.k - k) <= 2.5 * fit.k_std and fit.k_std <= 2.5 * k_tol * k)
+    ok_w = abs(fit.w - w) < w_tol or (abs(fit.w - w) <= 2.5 * fit.w_std and fit.w_std <= 2.5 * w_tol)
+    ok_R0 = abs(fit.R0 / R0 - 1) < R0_tol or (abs(fit.R0 - R0) <= 2.5 * fit.R0_std
+                                             and fit.R0_std <= 2.5 * R0_tol * R0)
+    return ok_k and ok_w and ok_R0
+
+
+# the issue's table, and more ways of sampling an edge
+EDGE_CASES = {
+    "every vertex, 40 glass points a side": (7, 1.75, 22, dict(vertices=True, glass_points=40)),
+    "0.3 R0 of glass each side": (2.2, 1.62, 20, dict(glass=(0.3, 0.3))),
+    "glass on one side only": (15, 1.9, 20, dict(glass=(None, 1.0))),
+    "one side of the sphere, its glass beside it": (3, 1.8, 20, dict(sides=("right",), glass=(None, 1.0))),
+    "image rows, z down": (3, 1.8, 20, dict(z_down=True)),
+    "3 % stray points": (3, 1.8, 20, dict(strays=0.03)),
+    "sparse glass, stiff sphere": (100, 1.8, 20, dict(glass_points=8)),
+    "tilt 5 deg, shifted": (1, 1.5, 40, dict(tilt_deg=5, shift=(100, -30))),
+    "soft, little glass, left side only": (0.3, 1.5, 20, dict(sides=("left",), glass=(0.25, None))),
+    "k = 200, w = 1.97": (200, 1.97, 30, dict(tilt_deg=-3, glass=(0.2, 1.5))),
+    "k = 0.2, w = 1.3": (0.2, 1.3, 10, dict(z_down=True, tilt_deg=2)),
+}
+
+
+@pytest.mark.parametrize("name", list(EDGE_CASES))
+def test_edge_sets_fit_within_tolerance(name, library, model):
+    k, w, R0, kw = EDGE_CASES[name]
+    x, z = syn.sample_edge(truth(k, w), R0, rng=11, **kw)
+    fit = fit_profile(x, z, library, model=model)
+    assert fit.success
+    assert fit.edge.z_down == bool(kw.get("z_down", False))
+    assert within(fit, k, w, R0), (name, fit.k, fit.k_std, fit.w, fit.w_std, fit.R0)
+
+
+def test_substrate_line_is_found_whatever_the_sampling():
+    prof = truth(3.0, 1.8)
+    for kw in (dict(glass=(0.3, 0.3)), dict(glass_points=8), dict(strays=0.03, tilt_deg=-4),
+               dict(sides=("left",), glass=(0.4, None), z_down=True)):
+        x, z = syn.sample_edge(prof, 20.0, rng=3, **kw)
+        e = edges.level_edge(x, z)
+        assert abs(math.degrees(e.tilt) * (-1 if e.z_down else 1) - kw.get("tilt_deg", 0)) < 0.5, kw
+        assert abs(e.apex / 20.0 - prof[-1, 1]) < 0.02, kw
+
+
+def test_z_down_can_be_forced_and_contradictions_are_refused():
+    x, z = syn.sample_edge(truth(3.0, 1.8), 20.0, rng=2)
+    assert edges.level_edge(x, -z, z_down=True).z_down
+    with pytest.raises(ValueError, match="z points down"):
+        edges.level_edge(x, -z, z_down=False)
+
+
+def test_unfittable_input_says_what_is_missing(library):
+    with pytest.raises(ValueError, match="too few points"):
+        fit_profile(np.arange(10.0), np.zeros(10), library)
+    with pytest.raises(ValueError, match="NaN"):
+        fit_profile(np.r_[np.arange(50.0), np.nan], np.zeros(51), library)
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="do not trace an edge"):
+        fit_profile(rng.normal(size=300), rng.normal(size=300), library)
+    t = np.linspace(0, 2 * np.pi, 400)   # a circle: no glass anywhere
+    with pytest.raises(ValueError, match="substrate"):
+        fit_profile(np.cos(t), np.sin(t) + 2, library)
+
+
+def test_outside_the_library_is_fitted_and_said(library, model):
+    """A library that stops short only changes the start: the answer is the
+    one a library containing the truth gives."""
+    small = lib_mod.build_library(np.geomspace(1, 10, 6), [1.6, 1.7], n=100)
+    x, z = syn.sample_edge(truth(40.0, 1.9), 25.0, rng=5)
+    fit = fit_profile(x, z, small, model=model)
+    ref = fit_profile(x, z, library, model=model)
+    assert "outside the library range" in fit.message and ref.message == "ok"
+    assert abs(fit.k - ref.k) < 0.05 * ref.k_std and abs(fit.w - ref.w) < 0.05 * ref.w_std
+
+
+@pytest.mark.parametrize("k, w", [(0.5, 1.6), (30.0, 1.85)])
+def test_uncertainties_cover_the_truth(k, w, library, model):
+    """16 noise draws: |error| <= 2 sigma in >= 85 % of them, and the median
+    sigma within 0.8-4x the observed spread, for k and for w."""
+    prof = truth(k, w)
+    errs, sds = [], []
+    for seed in range(16):
+        rng = np.random.default_rng(100 + seed)
+        x, z = syn.sample_edge(prof, 25.0, rng=rng, tilt_deg=rng.uniform(-3, 3),
+                               glass=(rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5)))
+        fit = fit_profile(x, z, library, model=model)
+        errs.append((math.log(fit.k / k), fit.w - w))
+        sds.append((fit.k_std / fit.k, fit.w_std))
+    errs, sds = np.array(errs), np.array(sds)
+    coverage = np.mean(np.abs(errs) <= 2 * sds, axis=0)
+    ratio = np.median(sds, axis=0) / np.std(errs, axis=0)
+    assert np.all(coverage >= 0.85), coverage
+    assert np.all((ratio >= 0.8) & (ratio <= 4.0)), ratio
+
+
+IMAGE_CASES = [
+    # k, w, R0 [um], pixel size [um], renderer options
+    (0.3, 1.6, 25, 0.2, dict(psf_px=1.5, tilt_deg=1.0, glass=(1.0, 1.0))),
+    (3.0, 1.85, 40, 0.3, dict(psf_px=2.0, tilt_deg=-2.5, glass=(0.2, 1.5), gradient=0.4,
+                              bright_spot=True, needle=True)),
+    (30, 1.9, 12, 0.1, dict(psf_px=1.0, tilt_deg=3.0, glass=(1.5, 0.4), inverted=True, dust=5)),
+    (150, 1.7, 60, 0.35, dict(psf_px=1.5, glass=(0.6, 0.6), bits=16)),
+]
+
+
+@pytest.mark.parametrize("k, w, R0, ps, kw", IMAGE_CASES)
+def test_rendered_images_fit_within_tolerance(k, w, R0, ps, kw, library, model, tmp_path):
+    from xec_nlp.measure.image import fit_image
+    img, info = syn.render_side_view(truth(k, w), R0, ps, rng=7, **kw)
+    path = tmp_path / "view.png"
+    from skimage import io
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        io.imsave(path, img)
+    fit = fit_image(path, ps, library, model=model)
+    assert within(fit, k, w, R0), (fit.k, fit.k_std, fit.w, fit.w_std, fit.R0)
+    emap = fit.edge_map
+    assert emap.inverted == bool(kw.get("inverted", False))
+    # the glass line against the renderer's truth, in pixels (rows down)
+    slope, icpt = info["glass_row"]
+    for (x, zc) in emap.contact_points:
+        col, row = emap.to_pixels(np.array([[x, zc]]))[0]
+        assert abs(row - (slope * col + icpt)) < 2.0
+
+
+def test_edge_map_of_an_image_without_glass_says_so():
+    from xec_nlp.measure.image import edges_from_image
+    img = np.full((200, 300), 220, np.uint8)
+    rr, cc = np.mgrid[0:200, 0:300]
+    img[(rr - 100) ** 2 + (cc - 150) ** 2 < 60**2] = 20
+    emap = edges_from_image(img, 0.2)
+    assert emap.edge is None and any("no flat substrate" in s for s in emap.warnings)
+
+
+def test_population_recovers_gamma_and_W(library, model):
+    gamma, W = 0.05, 0.09
+    rng = np.random.default_rng(4)
+    K = 2000.0
+    fits = []
+    for R0 in np.geomspace(8, 80, 10):
+        k = K * R0 * 1e-6 / gamma
+        x, z = syn.sample_edge(truth(k, W / gamma), R0, rng=rng, tilt_deg=rng.uniform(-2, 2))
+        fits.append(fit_profile(x, z, library, model=model))
+    pop = fit_population(fits, K)
+    assert abs(pop.gamma / gamma - 1) < 0.03 and abs(pop.W / W - 1) < 0.03, (pop.gamma, pop.W)
+    assert pop.gamma_std > 0 and np.all(np.isfinite(pop.residual))
+    from xec_nlp import plotting
+    assert plotting.plot_population(pop).get_xscale() == "log"
+
+
+REAL = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "real-images")
+
+
+@pytest.mark.skipif(not os.path.isdir(REAL), reason="real photographs not beside the checkout")
+def test_real_photographs():
+    from xec_nlp.measure.image import edges_from_image
+    emap = edges_from_image(os.path.join(REAL, "opendropml_113.98.bmp"))
+    assert all(abs(a - 113.98) < 3 for a in emap.contact_angles), emap.contact_angles
+    hairy = edges_from_image(os.path.join(REAL, "opendropml_359_CA162.bmp"))
+    assert any("no flat substrate" in s for s in hairy.warnings)
+
+
+def test_default_library_is_cached(tmp_path, monkeypatch):
+    monkeypatch.setenv("XEC_NLP_CACHE", str(tmp_path))
+    a = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)
+    files = list(tmp_path.iterdir())
+    assert len(files) == 1 and files[0].suffix == ".npz"
+    b = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)
+    assert np.array_equal(a.profiles, b.profiles)

@@ -1,0 +1,312 @@
+"""Edges from side-view images: sub-pixel edge points, glass line, contact angles.
+
+Room: *measurement* (images).  The only module that imports scikit-image
+(the optional extra ``[image]``).  Input: a brightfield side view (glass and
+sphere dark on bright air, or inverted), as a 2-D or colour array or a file
+(PNG, TIFF, BMP, JPEG; 8 or 16 bit).  Output: an :class:`EdgeMap` in the
+length unit of ``pixel_size`` with ``z`` up.
+
+Steps: grey levels normalised by their 0.5 and 99.5 percentiles; contrast
+detected from the top rows (air) unless ``inverted`` is given; uneven
+illumination divided out by a quadratic surface fitted to the air; the dark
+phase thresholded half-way between air and object, holes filled (the bright
+lensing spot inside a sphere), specks removed, a pipette or needle that
+reaches down from the top border cut off where it widens into the object;
+the largest dark component kept; its outline traced at sub-pixel precision
+by ``skimage.measure.find_contours`` on the lightly smoothed grey image.
+The glass line, the orientation and the strays are then those of
+:func:`xec_nlp.measure.edges.level_edge`, which keeps only the edge above
+the highest flat line (the glass's top, not its lower edge or a reflection
+inside it).  Contact angles: on either side, a circle fitted to the edge
+within a quarter of the base width of the contact point, intersected with the
+glass line, the angle measured inside the object; their change for a
+one-pixel shift of the glass line is reported too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .edges import LevelledEdge, level_edge
+
+SMOOTH_PX = 1.0
+
+
+def _skimage():
+    try:
+        import skimage.color
+        import skimage.filters
+        import skimage.io
+        import skimage.measure
+        import skimage.morphology
+    except ImportError as err:
+        raise ImportError("image input needs scikit-image: pip install 'xec_nlp[image]'") from err
+    return skimage
+
+
+def load_image(image) -> np.ndarray:
+    """A 2-D float array in [0, 1] from an array or a file (grey or colour, 8 or 16 bit)."""
+    ski = _skimage()
+    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
+        import os
+        if not os.path.exists(image):
+            raise FileNotFoundError(f"image file {image} does not exist")
+        arr = ski.io.imread(image)
+    else:
+        arr = np.asarray(image)
+    if arr.ndim == 3 and arr.shape[-1] in (3, 4):
+        arr = ski.color.rgb2gray(arr[..., :3].astype(float) / (np.iinfo(arr.dtype).max
+                                                               if arr.dtype.kind in "ui" else 1.0))
+    elif arr.ndim != 2:
+        raise ValueError(f"image must be 2-D (grey) or colour (rows, cols, 3|4), got shape {arr.shape}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("image contains NaN or infinite values")
+    if min(arr.shape) < 16:
+        raise ValueError(f"image of {arr.shape} pixels is too small")
+    lo, hi = np.percentile(arr, [0.5, 99.5])
+    if hi <= lo:
+        raise ValueError("image has no contrast (all pixels alike)")
+    return np.clip((arr - lo) / (hi - lo), 0.0, 1.0)
+
+
+@dataclass
+class EdgeMap:
+    """Edges of one side view (lengths in the unit of ``pixel_size``, z up).
+
+    Attributes
+    ----------
+    points : numpy.ndarray
+        ``(N, 2)`` sub-pixel edge points ``(x, z)`` of the object and glass
+        outline, ``x = column * pixel_size``, ``z = (rows - 1 - row) * pixel_size``.
+    pixel_size : float
+    shape : tuple
+        Image shape (rows, columns).
+    substrate : tuple or None
+        Glass line ``z = slope * x + intercept`` (None when none was found).
+    contact_points : tuple
+        Left and right contact points ``(x, z)`` (NaN when not found).
+    contact_angles : tuple
+        Left and right contact angles [deg], measured inside the object.
+    angle_per_px : tuple
+        Change of each angle when the glass line moves up by one pixel [deg].
+    inverted : bool
+        Whether the image was bright object on dark air.
+    edge : LevelledEdge or None
+        The levelled edge, ready for :func:`~xec_nlp.measure.fit.fit_profile`.
+    warnings : list of str
+        Reasons to doubt the result; empty when all is well.
+    """
+
+    points: np.ndarray
+    pixel_size: float
+    shape: tuple
+    substrate: tuple | None
+    contact_points: tuple
+    contact_angles: tuple
+    angle_per_px: tuple
+    inverted: bool
+    edge: LevelledEdge | None = field(repr=False)
+    warnings: list = field(default_factory=list)
+
+    def to_pixels(self, points: np.ndarray) -> np.ndarray:
+        """``(x, z)`` in length units -> ``(column, row)`` pixel coordinates."""
+        return np.column_stack([points[:, 0] / self.pixel_size,
+                                self.shape[0] - 1 - points[:, 1] / self.pixel_size])
+
+
+def _background(img, air, degree=2, samples=20000, rng=0):
+    """Quadratic illumination surface fitted to the air pixels."""
+    rows, cols = np.nonzero(air)
+    if rows.size < 50:
+        return np.ones_like(img)
+    pick = np.random.default_rng(rng).choice(rows.size, size=min(samples, rows.size), replace=False)
+    r, c = rows[pick] / img.shape[0], cols[pick] / img.shape[1]
+    terms = [r**i * c**j for i in range(degree + 1) for j in range(degree + 1 - i)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(terms), img[rows[pick], cols[pick]], rcond=None)
+    R, C = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    R, C = R / img.shape[0], C / img.shape[1]
+    surf = sum(k * R**i * C**j for k, (i, j) in zip(
+        coef, [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]))
+    return np.maximum(surf, 0.05 * max(float(np.median(img[air])), 1e-3))
+
+
+def _cut_needle(mask):
+    """Remove a dark object reaching down from the top border, down to where it widens."""
+    top = np.flatnonzero(mask[0])
+    if top.size == 0:
+        return mask, False
+    c0, c1 = top.min(), top.max()
+    width = c1 - c0 + 1
+    if width > 0.3 * mask.shape[1]:
+        return mask, False          # not a needle: the object fills the top
+    band = slice(max(c0 - width, 0), min(c1 + width + 1, mask.shape[1]))
+    out = mask.copy()
+    for r in range(mask.shape[0]):
+        row = mask[r, band]
+        if row.sum() > 1.6 * width or row.sum() == 0:
+            break
+        out[r, band] = False
+    return out, True
+
+
+def _segment(img, inverted):
+    ski = _skimage()
+    from scipy import ndimage
+    g = ski.filters.gaussian(img, SMOOTH_PX)
+    if inverted is None:
+        top = np.median(g[: max(2, g.shape[0] // 20)])
+        inverted = bool(top < 0.5)
+    if inverted:
+        g = 1.0 - g
+    air = g > ski.filters.threshold_otsu(g)
+    g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
+    air_level = float(np.median(g[air]))
+    dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
+    level = 0.5 * (air_level + dark_level)
+    mask = g < level
+    mask, needle = _cut_needle(mask)
+    mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
+    labels = ski.measure.label(mask)
+    if labels.max() == 0:
+        raise ValueError("no dark object in the image (is it brightfield? pass inverted=True otherwise)")
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
+    return g, obj, level, inverted, needle, air_level, dark_level
+
+
+def _contour_points(g, obj, level):
+    """Sub-pixel outline of ``obj`` at ``level`` on the grey image ``g``, as (row, col)."""
+    ski = _skimage()
+    from scipy import ndimage
+    near = ndimage.binary_dilation(obj, iterations=3)
+    inner = ndimage.binary_erosion(obj, iterations=3)
+    comp = np.where(near, g, max(1.0, level * 2))            # other objects -> air
+    comp = np.where(inner, level * 0.5, comp)               # texture, bright spots inside -> object
+    contours = ski.measure.find_contours(comp, level)
+    pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
+    rows, cols = g.shape
+    inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
+    return pts[inside]
+
+
+def _side_angle(edge: LevelledEdge, sign, floor, shift=0.0):
+    """Contact point and angle [deg] on one side (sign -1 left, +1 right) with
+    the glass line moved up by ``shift``; ``floor`` is the lowest height
+    above the glass that counts as object (a pixel or two)."""
+    p = edge.points - np.array([0.0, shift])
+    zmin = max(3.0 * edge.noise, floor)
+    out = (p[:, 0] - edge.axis) * sign
+    low = p[(p[:, 1] > zmin) & (p[:, 1] < zmin + 0.1 * edge.apex) & (out > 0)]
+    if len(low) < 3:
+        return (math.nan, math.nan), math.nan
+    xc = float(low[np.argmax((low[:, 0] - edge.axis) * sign), 0])
+    base = 2.0 * abs(xc - edge.axis)
+    reach = 0.25 * base
+    local = p[(np.hypot(p[:, 0] - xc, p[:, 1]) < reach) & (p[:, 1] > zmin) & (out > 0)]
+    if len(local) < 6:
+        return (xc, 0.0), math.nan
+    A = np.column_stack([local[:, 0], local[:, 1], np.ones(len(local))])
+    sol, *_ = np.linalg.lstsq(A, local[:, 0] ** 2 + local[:, 1] ** 2, rcond=None)
+    cx, cz = sol[0] / 2, sol[1] / 2
+    r = math.sqrt(max(sol[2] + cx**2 + cz**2, 0.0))
+    if r <= abs(cz):   # the circle does not reach the glass: a point contact
+        return (cx, 0.0), 180.0
+    roots = cx + np.array([-1.0, 1.0]) * math.sqrt(r * r - cz * cz)
+    x0 = float(roots[np.argmin(np.abs(roots - xc))])
+    # tangent of the circle at (x0, 0), pointing up along the edge
+    tx, tz = cz, x0 - cx
+    if tz < 0:
+        tx, tz = -tx, -tz
+    return (x0, 0.0), math.degrees(math.atan2(tz, -sign * tx))
+
+
+def contact_angles(edge: LevelledEdge, floor=1.0):
+    """Left and right contact points (levelled frame) and angles [deg]."""
+    out = [_side_angle(edge, s, floor) for s in (-1, 1)]
+    return tuple(o[0] for o in out), tuple(o[1] for o in out)
+
+
+def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_tilt_deg=8.0) -> EdgeMap:
+    """Edge map of a side view; see the module docs.
+
+    Parameters
+    ----------
+    image : array_like or path
+    pixel_size : float
+        Length of one pixel in the unit wanted (for example um); 1 gives pixels.
+    inverted : bool, optional
+        Bright object on dark air; default: detected from the top rows.
+    z_down : bool or None
+        ``False`` (default): the object sits on the glass, above it in the
+        image; ``True``: it hangs under it; ``None``: detect it from the edge
+        (unreliable when the glass shows texture of its own).
+    """
+    if not (isinstance(pixel_size, (int, float)) and math.isfinite(pixel_size) and pixel_size > 0):
+        raise ValueError(f"pixel_size = {pixel_size!r} must be a finite length > 0")
+    img = load_image(image)
+    warnings = []
+    saturated = float(np.mean(img >= 0.999))
+    if saturated > 0.9:
+        warnings.append(f"{100 * saturated:.0f} % of the pixels are saturated")
+    g, obj, level, inv, needle, air_level, dark_level = _segment(img, inverted)
+    if air_level - dark_level < 0.15 * air_level:
+        warnings.append("low contrast between object and air")
+    rc = _contour_points(g, obj, level)
+    rows = img.shape[0]
+    pts = np.column_stack([rc[:, 1] * pixel_size, (rows - 1 - rc[:, 0]) * pixel_size])
+    try:
+        edge = level_edge(pts[:, 0], pts[:, 1], z_down=z_down, max_tilt_deg=max_tilt_deg)
+    except ValueError as err:
+        warnings.append(f"no flat substrate: {err}")
+        nan2 = (math.nan, math.nan)
+        return EdgeMap(points=pts, pixel_size=float(pixel_size), shape=img.shape, substrate=None,
+                       contact_points=(nan2, nan2), contact_angles=nan2, angle_per_px=nan2,
+                       inverted=inv, edge=None, warnings=warnings)
+    warnings.extend(edge.warnings)
+    (cl, cr), angles = contact_angles(edge, 1.5 * pixel_size)
+    shifted = [_side_angle(edge, s, 1.5 * pixel_size, shift=pixel_size)[1] for s in (-1, 1)]
+    per_px = tuple(b - a for a, b in zip(angles, shifted))
+    contact = tuple(tuple(edge.to_input_frame(np.array([c]))[0]) for c in (cl, cr))
+    slope = math.tan(edge.tilt) * (-1 if edge.z_down else 1)
+    z_at0 = edge.to_input_frame(np.array([[0.0, 0.0]]))[0]
+    substrate = (slope, float(z_at0[1] - slope * z_at0[0]))
+    g = edge.on_substrate & (np.abs(edge.points[:, 0] - edge.axis) > edge.cap_radius)
+    if edge.weights[g].sum() < 0.5 * edge.cap_radius:
+        warnings.append("no flat substrate seen beside the object: the glass line found is a guess "
+                        "and the contact angles are not to be trusted")
+    if needle:
+        warnings.append("a needle or pipette reaching down from the top border was cut off")
+    if any(not math.isfinite(a) for a in angles):
+        warnings.append("a contact angle could not be measured (the edge near the contact is not resolved)")
+    elif abs(angles[0] - angles[1]) > 5.0:
+        warnings.append(f"left and right contact angles differ by {abs(angles[0] - angles[1]):.1f} deg")
+    if any(math.isfinite(a) and a > 160 for a in angles):
+        warnings.append("contact angle near 180 deg: the contact line is hardly defined")
+    if len(edge.sides) < 2:
+        warnings.append(f"only the {edge.sides[0]} side of the object is seen")
+    return EdgeMap(points=pts, pixel_size=float(pixel_size), shape=img.shape, substrate=substrate,
+                   contact_points=contact, contact_angles=tuple(angles), angle_per_px=per_px,
+                   inverted=inv, edge=edge, warnings=warnings)
+
+
+def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, inverted=None,
+              z_down=None, model=None):
+    """Fit ``(k, w, R0)`` to a side view: :func:`edges_from_image`, then
+    :func:`~xec_nlp.measure.fit.fit_profile`.  ``pixel_size`` in the length
+    unit of ``length_unit`` metres (default um).  Returns the fit with its
+    ``edge_map`` attached; raises ValueError when the image shows no glass
+    line or no object."""
+    from .fit import fit_profile
+    emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=z_down)
+    if emap.edge is None:
+        raise ValueError("; ".join(emap.warnings))
+    fit = fit_profile(None, None, library, gamma=gamma, length_unit=length_unit, model=model,
+                      edge=emap.edge)
+    fit.edge_map = emap
+    fit.warnings = list(dict.fromkeys(emap.warnings + fit.warnings))
+    return fit

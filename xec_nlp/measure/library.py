@@ -1,0 +1,198 @@
+"""Profile library: solved XEC profiles on a (w, k) grid, the start of every fit.
+
+Room: *measurement* (library).  A library only supplies the starting point of
+a fit (:mod:`xec_nlp.measure.fit` refines (k, w) continuously and is not
+bounded by the grid).  Building runs one continuation in k per w on any
+``concurrent.futures.Executor``.  :func:`default_library` builds the library
+``xec-fit`` uses once and caches it on disk (see :func:`cache_dir`).
+Nothing here reads images or edge points.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import hashlib
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import b_over_k_from_poisson
+from ..progress import progress
+
+U_POINTS = 101
+PAPER_NU = 0.48
+#: Grid of the default library: covers k 0.05-500 and w 1.0-1.98.
+DEFAULT_KS = tuple(np.geomspace(0.05, 500.0, 33))
+DEFAULT_WS = tuple(np.round(np.concatenate([np.linspace(1.0, 1.9, 10), [1.95, 1.98]]), 4))
+DEFAULT_N = 100
+
+
+def resample(profile: np.ndarray, m: int = U_POINTS) -> np.ndarray:
+    """Profile ``(N, 2)`` from contact line to apex, resampled at ``m`` points
+    equally spaced in normalised arclength ``u``."""
+    seg = np.hypot(np.diff(profile[:, 0]), np.diff(profile[:, 1]))
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.linspace(0.0, 1.0, m) * s[-1]
+    return np.column_stack([np.interp(u, s, profile[:, 0]), np.interp(u, s, profile[:, 1])])
+
+
+def similarity(library_curves: np.ndarray, curve: np.ndarray) -> np.ndarray:
+    """The paper's ``S = int_0^1 |X_lib(u) - X(u)|^2 du`` for every library
+    curve (array ``(..., m, 2)``) against one curve ``(m, 2)`` (trapezoid rule)."""
+    d2 = np.sum((library_curves - curve) ** 2, axis=-1)
+    u = np.linspace(0.0, 1.0, curve.shape[0])
+    return np.trapezoid(d2, u, axis=-1)
+
+
+def _library_column(w, ks, n, b_over_k):
+    """Continuation in k at one w (runs in a worker process)."""
+    from ..continuation import continuation
+    sweep = continuation(ks, w=w, b_over_k=b_over_k, n=n)
+    return (np.array([s.profile for s in sweep]), np.array([s.energy for s in sweep]),
+            np.array([s.success for s in sweep]))
+
+
+@dataclass
+class ProfileLibrary:
+    """Solved XEC profiles on a ``(w, k)`` grid.
+
+    Attributes
+    ----------
+    ks, ws : numpy.ndarray
+        Grid axes (dimensionless rigidity and adhesion).
+    profiles : numpy.ndarray
+        ``(len(ws), len(ks), n + 1, 2)``, ``(rho, z)`` from the contact line
+        to the apex, in units of R0.
+    energies, success : numpy.ndarray
+        ``(len(ws), len(ks))``.
+    n : int
+        Profile segments of the solves.
+    b_over_k : float
+        Bulk modulus over rigidity used for every solve.
+    version : str
+        Package version that built it.
+    """
+
+    ks: np.ndarray
+    ws: np.ndarray
+    profiles: np.ndarray
+    energies: np.ndarray
+    success: np.ndarray
+    n: int
+    b_over_k: float
+    version: str
+
+    def curves(self, m: int = U_POINTS) -> np.ndarray:
+        """Resampled profiles ``(len(ws), len(ks), m, 2)`` (cached per m)."""
+        cache = self.__dict__.setdefault("_curves", {})
+        if m not in cache:
+            cache[m] = np.array([[resample(p, m) for p in row] for row in self.profiles])
+        return cache[m]
+
+    def contains(self, k: float, w: float) -> bool:
+        """Whether ``(k, w)`` lies inside the grid's rectangle."""
+        return bool(self.ks.min() <= k <= self.ks.max() and self.ws.min() <= w <= self.ws.max())
+
+    def describe(self) -> str:
+        return (f"k {self.ks.min():g}..{self.ks.max():g} ({len(self.ks)}), "
+                f"w {self.ws.min():g}..{self.ws.max():g} ({len(self.ws)}), n = {self.n}, "
+                f"b/k = {self.b_over_k:.4g}")
+
+    def save(self, path) -> None:
+        """One ``.npz`` file with the grid, profiles, parameters and package version."""
+        np.savez_compressed(path, ks=self.ks, ws=self.ws, profiles=self.profiles,
+                            energies=self.energies, success=self.success, n=self.n,
+                            b_over_k=self.b_over_k, version=self.version)
+
+    @classmethod
+    def load(cls, path) -> "ProfileLibrary":
+        """Read a library written by :meth:`save`."""
+        if not os.path.exists(path):
+            raise FileNotFoundError(f"library file {path} does not exist")
+        with np.load(path) as data:
+            return cls(ks=data["ks"], ws=data["ws"], profiles=data["profiles"],
+                       energies=data["energies"], success=data["success"], n=int(data["n"]),
+                       b_over_k=float(data["b_over_k"]), version=str(data["version"]))
+
+
+def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Executor | None = None,
+                  show_progress: bool | None = None) -> ProfileLibrary:
+    """Solve the XEC model on the grid ``ws x ks``: one continuation in k per w,
+    the w values in parallel on ``executor``.
+
+    Parameters
+    ----------
+    ks, ws : sequence of float
+        Rigidities ``k > 0`` and adhesions ``0 < w < 2``.
+    n : int
+        Profile segments.
+    b_over_k : float, optional
+        Default: the paper's ``nu = 0.48``, ``b/k = 4.81``.
+    executor : concurrent.futures.Executor, optional
+        Any executor, for example a Dask ``distributed`` client's
+        ``client.get_executor()``.  Default: a process pool sized to the machine.
+    show_progress : bool, optional
+        Progress bar with time remaining (default: only on a terminal).
+    """
+    from .. import __version__
+    ks = np.asarray(ks, dtype=float)
+    ws = np.asarray(ws, dtype=float)
+    if ks.size == 0 or ws.size == 0:
+        raise ValueError("build_library needs at least one k and one w")
+    b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
+    own = executor is None
+    if own:
+        executor = concurrent.futures.ProcessPoolExecutor(max_workers=min(len(ws), os.cpu_count() or 1))
+    try:
+        futures = {executor.submit(_library_column, float(w), list(ks), int(n), b_over_k): i
+                   for i, w in enumerate(ws)}
+        columns = [None] * len(ws)
+        with progress(total=len(ws), desc="library (w columns)", enable=show_progress) as bar:
+            for fut in concurrent.futures.as_completed(futures):
+                columns[futures[fut]] = fut.result()
+                bar.update(1)
+    finally:
+        if own:
+            executor.shutdown()
+    return ProfileLibrary(ks=ks, ws=ws, profiles=np.array([c[0] for c in columns]),
+                          energies=np.array([c[1] for c in columns]),
+                          success=np.array([c[2] for c in columns]), n=int(n), b_over_k=b_over_k,
+                          version=__version__)
+
+
+def cache_dir() -> str:
+    """Where libraries are cached: ``$XEC_NLP_CACHE``, else
+    ``$XDG_CACHE_HOME/xec_nlp``, else ``~/.cache/xec_nlp``."""
+    env = os.environ.get("XEC_NLP_CACHE")
+    if env:
+        return env
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "xec_nlp")
+
+
+def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
+                    executor=None, show_progress=None, verbose=True) -> ProfileLibrary:
+    """The library ``xec-fit`` uses (k 0.05-500, w 1.0-1.98, n = 100), built
+    once and cached as ``<cache_dir()>/library-<hash>.npz`` (the hash covers
+    the grid, ``n``, ``b/k`` and the package version)."""
+    from .. import __version__
+    b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
+    key = repr((tuple(np.round(ks, 10)), tuple(np.round(ws, 10)), int(n), round(b_over_k, 12),
+                __version__))
+    path = os.path.join(cache_dir(), f"library-{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz")
+    if os.path.exists(path):
+        try:
+            return ProfileLibrary.load(path)
+        except (OSError, KeyError, ValueError):
+            pass  # a broken cache file: build anew
+    if verbose:
+        import sys
+        print(f"building the default profile library once ({len(ks)} k x {len(ws)} w, n = {n}); "
+              f"cached in {path}", file=sys.stderr)
+    lib = build_library(ks, ws, n=n, b_over_k=b_over_k, executor=executor, show_progress=show_progress)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = path + ".tmp.npz"
+    lib.save(tmp)
+    os.replace(tmp, path)
+    return lib

@@ -1,0 +1,208 @@
+"""Synthetic measurements of a solved profile, for tests and benchmarks.
+
+Room: *measurement* (test data).  Two generators, neither of which shares
+code with the fit: :func:`sample_edge` gives edge points the way detectors and
+hand tracing give them (sides and glass sampled at their own densities, one
+side cut off, rows pointing down, stray points), and :func:`render_side_view`
+draws a brightfield image (dark glass and sphere on bright air, a Gaussian PSF,
+noise, an illumination gradient, tilt, optionally inverted, with a needle,
+dust, a bright spot inside the sphere or its reflection in the glass).
+Coordinates: the sphere's axis at ``x = 0``, the glass at ``z = 0`` before
+tilting; lengths in the unit of ``R0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _sample_path(path, count, rng, regular=False):
+    seg = np.hypot(np.diff(path[:, 0]), np.diff(path[:, 1]))
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.linspace(0.0, s[-1], count) if regular else np.sort(rng.uniform(0.0, s[-1], count))
+    return np.column_stack([np.interp(u, s, path[:, 0]), np.interp(u, s, path[:, 1])])
+
+
+def sample_edge(profile, R0=20.0, *, sides=("left", "right"), glass=(1.0, 1.0), sphere_points=600,
+                glass_points=40, noise=0.005, tilt_deg=0.0, shift=(0.0, 0.0), z_down=False,
+                strays=0.0, vertices=False, rng=None):
+    """Edge points ``(x, z)`` of the profile ``(rho, z)`` [R0] scaled by ``R0``.
+
+    Parameters
+    ----------
+    sides : tuple of {"left", "right"}
+        Which sides of the sphere are seen.
+    glass : (float or None, float or None)
+        Length of glass [R0] seen left and right of the contact line.
+    sphere_points, glass_points : int
+        Points per side of the sphere and per stretch of glass.
+    noise : float
+        Gaussian noise [R0] on both coordinates.
+    vertices : bool
+        Use the profile's own vertices for the sphere instead of random samples.
+    strays : float
+        Fraction of extra points drawn uniformly over the bounding box.
+    z_down : bool
+        Return image-like coordinates (z pointing down).
+    """
+    rng = np.random.default_rng(rng)
+    rho0 = float(profile[0, 0])
+    parts = []
+    for name, sign in (("left", -1.0), ("right", 1.0)):
+        length = glass[0] if name == "left" else glass[1]
+        if length:
+            line = np.array([[sign * (rho0 + length), 0.0], [sign * rho0, 0.0]])
+            parts.append(_sample_path(line, glass_points, rng, regular=True))
+        if name in sides:
+            side = np.column_stack([sign * profile[:, 0], profile[:, 1]])
+            parts.append(side.copy() if vertices else _sample_path(side, sphere_points, rng))
+    pts = np.vstack(parts) * R0
+    pts += rng.normal(scale=noise * R0, size=pts.shape)
+    if strays > 0:
+        m = int(round(strays * len(pts)))
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pts = np.vstack([pts, rng.uniform(lo, hi, size=(m, 2))])
+    t = math.radians(tilt_deg)
+    rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    pts = pts @ rot.T + np.asarray(shift, dtype=float)
+    pts = pts[rng.permutation(len(pts))]
+    if z_down:
+        pts[:, 1] = -pts[:, 1]
+    return pts[:, 0], pts[:, 1]
+
+
+def _inside(px, pz, poly):
+    """Even-odd point-in-polygon test for arrays of points."""
+    inside = np.zeros(px.shape, dtype=bool)
+    x0, z0 = poly[:, 0], poly[:, 1]
+    x1, z1 = np.roll(x0, -1), np.roll(z0, -1)
+    for a, b, c, d in zip(x0, z0, x1, z1):
+        if b == d:
+            continue
+        cross = (b > pz) != (d > pz)
+        xint = a + (pz - b) * (c - a) / (d - b)
+        inside ^= cross & (px < xint)
+    return inside
+
+
+def render_side_view(profile, R0=20.0, pixel_size=0.2, *, glass=(1.0, 1.0), margin=0.35,
+                     psf_px=1.5, noise=0.02, gradient=0.25, tilt_deg=0.0, inverted=False,
+                     air=0.85, dark=0.12, reflection=False, needle=False, dust=0, bright_spot=False,
+                     supersample=4, bits=8, rng=None):
+    """A brightfield side view of the profile, as a 2-D integer array.
+
+    Parameters
+    ----------
+    profile : numpy.ndarray
+        ``(rho, z)`` from the contact line to the apex [R0].
+    R0, pixel_size : float
+        Sphere radius and pixel size (same unit, for example um).
+    glass : (float, float)
+        Glass seen left and right of the contact line [R0] (the crop).
+    psf_px : float
+        Standard deviation of the Gaussian PSF [px].
+    noise : float
+        Gaussian noise, as a fraction of the air level's full scale.
+    gradient : float
+        Relative change of illumination across the image (left to right and top to bottom).
+    inverted : bool
+        Bright object on dark background.
+    reflection : bool
+        The sphere's mirror image in a reflective glass below the contact line.
+    needle, dust, bright_spot : bool, int, bool
+        A pipette coming down over the sphere, ``dust`` specks in the air,
+        a bright lensing spot inside the sphere.
+    bits : {8, 16}
+
+    Returns
+    -------
+    image : numpy.ndarray
+        ``(rows, cols)`` uint8 or uint16.
+    truth : dict
+        ``contact_px`` (left and right contact points, columns and rows),
+        ``tilt_deg``, ``pixel_size``, ``R0`` and the glass line ``row = a col + b``.
+    """
+    from scipy.ndimage import gaussian_filter
+
+    rng = np.random.default_rng(rng)
+    rho0 = float(profile[0, 0])
+    h = float(profile[-1, 1])
+    left, right = -(rho0 + glass[0]), rho0 + glass[1]
+    top, bottom = h + margin, -margin
+    scale = R0 / pixel_size                        # px per R0
+    cols, rows = int(math.ceil((right - left) * scale)), int(math.ceil((top - bottom) * scale))
+    ss = supersample
+    cc, rr = np.meshgrid((np.arange(cols * ss) + 0.5) / ss, (np.arange(rows * ss) + 0.5) / ss)
+    # pixel -> model coordinates [R0], undoing the tilt about the axis' foot
+    col0, row0 = -left * scale, top * scale
+    t = math.radians(tilt_deg)
+    X, Z = (cc - col0) / scale, (row0 - rr) / scale
+    Xm = math.cos(t) * X + math.sin(t) * Z
+    Zm = -math.sin(t) * X + math.cos(t) * Z
+    sphere = np.vstack([np.column_stack([-profile[::-1, 0], profile[::-1, 1]]),
+                        np.column_stack([profile[1:, 0], profile[1:, 1]])])
+    obj = _inside(Xm, Zm, sphere) | (Zm < 0)
+    if reflection:
+        obj_ref = _inside(Xm, -Zm, sphere) & (Zm < 0)
+    else:
+        obj_ref = np.zeros_like(obj)
+    if needle:
+        obj |= (np.abs(Xm - 0.05) < 0.12) & (Zm > h + 0.12)
+    if dust:
+        for _ in range(int(dust)):
+            cx, cz = rng.uniform(left, right), rng.uniform(h * 0.2, top)
+            if cz < h + 0.05 and abs(cx) < rho0 + 0.1:
+                continue
+            obj |= (Xm - cx) ** 2 + (Zm - cz) ** 2 < (rng.uniform(2, 5) / scale) ** 2
+    level = np.where(obj, dark, air)
+    if reflection:  # glass a shade lighter than the sphere, its mirror image dark in it
+        level = np.where((Zm < 0) & ~obj_ref, 0.35, level)
+    if bright_spot:
+        spot = (Xm ** 2 + (Zm - 0.45 * h) ** 2) < (0.15 * min(h, rho0)) ** 2
+        level = np.where(spot, 0.7, level)
+    img = level.reshape(rows, ss, cols, ss).mean(axis=(1, 3))
+    img = gaussian_filter(img, psf_px)
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    img = img * (1.0 - gradient / 2 + gradient * (0.6 * xx / cols + 0.4 * yy / rows))
+    img = img + rng.normal(scale=noise, size=img.shape)
+    if inverted:
+        img = 1.0 - img
+    full = 2**bits - 1
+    out = np.clip(np.round(img * full), 0, full).astype(np.uint8 if bits == 8 else np.uint16)
+    # truth: the contact points and the glass line in pixels (rows down)
+    contacts = []
+    for sign in (-1.0, 1.0):
+        xm = sign * rho0
+        xc, zc = math.cos(t) * xm, math.sin(t) * xm
+        contacts.append((col0 + xc * scale, row0 - zc * scale))
+    slope = -math.tan(t)
+    truth = {"contact_px": contacts, "tilt_deg": tilt_deg, "pixel_size": pixel_size, "R0": R0,
+             "glass_row": (slope, row0 - slope * col0)}
+    return out, truth
+
+
+def synthetic_edge(profile, R0=30.0, tilt_deg=0.0, shift=(0.0, 0.0), noise=0.005, points=2000,
+                   substrate=1.0, rng=None):
+    """Side-view edge points of a solved profile, as an edge detector would give
+    them: both sides, flat substrate of length ``substrate`` (units of R0) on
+    either side, uneven sampling, Gaussian noise of ``noise * R0``, tilted and
+    shifted.  The first session's generator (uniform sampling along the whole
+    edge); :func:`sample_edge` samples the parts the way detectors do."""
+    rng = np.random.default_rng(rng)
+    rho0 = profile[0, 0]
+    left_sub = np.column_stack([np.linspace(-rho0 - substrate, -rho0, 50), np.zeros(50)])
+    right_sub = np.column_stack([np.linspace(rho0, rho0 + substrate, 50), np.zeros(50)])
+    left = np.column_stack([-profile[:, 0], profile[:, 1]])
+    right = np.column_stack([profile[::-1, 0], profile[::-1, 1]])
+    path = np.vstack([left_sub, left, right, right_sub])
+    seg = np.hypot(np.diff(path[:, 0]), np.diff(path[:, 1]))
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    u = np.sort(rng.uniform(0, s[-1], points))
+    pts = np.column_stack([np.interp(u, s, path[:, 0]), np.interp(u, s, path[:, 1])]) * R0
+    pts += rng.normal(scale=noise * R0, size=pts.shape)
+    t = math.radians(tilt_deg)
+    rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
+    pts = pts @ rot.T + np.asarray(shift)
+    return pts[:, 0], pts[:, 1]

@@ -1,0 +1,40 @@
+"""Progress bars for long work.  Room: *utilities*.
+
+Uses tqdm (the optional extra ``[progress]``) when it is installed and the
+output is a terminal; otherwise a silent stand-in with the same interface.
+"""
+
+from __future__ import annotations
+
+import sys
+
+
+class _Silent:
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def update(self, n=1):
+        pass
+
+    def set_postfix_str(self, s):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def progress(total=None, desc="", enable=None, unit="it"):
+    """A context manager with ``update(n)``: a tqdm bar (time remaining) on a
+    terminal, nothing otherwise.  ``enable=None`` means "if stderr is a tty"."""
+    if enable is None:
+        enable = sys.stderr.isatty()
+    if enable:
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return _Silent()
+        return tqdm(total=total, desc=desc, unit=unit, leave=False, file=sys.stderr)
+    return _Silent()
