@@ -210,11 +210,10 @@ def plot_edge_map(edge_map, image=None, ax=None, fit=None):
             curve = edge_map.to_pixels(e.to_input_frame(fit.model_curve()))
             ax.plot(curve[:, 0], curve[:, 1], "--", color="tab:red", lw=1.2,
                     label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.3f}±{fit.w_std:.3f}")
-    if image is None:
-        ax.set_xlim(0, edge_map.shape[1])
-        ax.set_ylim(edge_map.shape[0], 0)
-        ax.set_aspect("equal")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.set_xlim(0, edge_map.shape[1])
+    ax.set_ylim(edge_map.shape[0], 0)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=2, frameon=False)
     ax.set_axis_off()
     if edge_map.warnings:
         ax.set_title("; ".join(edge_map.warnings)[:110], fontsize=7)
