@@ -275,6 +275,12 @@ def fit_main(argv=None) -> int:
     from .progress import progress
     parser = _fit_parser()
     args = parser.parse_args(argv)
+    try:
+        import scipy.spatial  # noqa: F401  (edge ingestion)
+        if any(f.lower().endswith(IMAGE_SUFFIXES) for f in args.files):
+            import skimage  # noqa: F401
+    except ImportError:
+        parser.error("fitting needs the image extra: pip install 'xec_nlp[image]'")
     for path in args.files:
         if not os.path.exists(path):
             parser.error(f"file {path} does not exist")
