@@ -260,7 +260,7 @@ def _fit_one(path, library, args_dict):
     except (ValueError, KeyError, OSError) as err:
         return {"file": path, "success": False, "message": f"error: {err}"}, None, str(err)
     row = {"file": path, **fit.row()}
-    emap = getattr(fit, "edge_map", None)
+    emap = fit.edge_map
     if emap is not None:
         row["contact_angle_left"], row["contact_angle_right"] = emap.contact_angles
     _overlay(fit, path, os.path.join(args_dict["out"], os.path.splitext(os.path.basename(path))[0]
@@ -366,7 +366,7 @@ def _overlay(fit, source, path):
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
     import matplotlib.pyplot as plt
     from . import plotting
-    emap = getattr(fit, "edge_map", None)
+    emap = fit.edge_map
     if emap is not None:
         ax = plotting.plot_edge_map(emap, image=source, fit=fit)
     else:

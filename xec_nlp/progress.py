@@ -16,9 +16,6 @@ class _Silent:
     def update(self, n=1):
         pass
 
-    def set_postfix_str(self, s):
-        pass
-
     def __enter__(self):
         return self
 

@@ -2,9 +2,9 @@
 
 Data flows one way through the rooms: :mod:`~xec_nlp.measure.image` (image ->
 edge points, contact angles; the only user of scikit-image) ->
-:mod:`~xec_nlp.measure.edges` (glass line, orientation, strays, length
-weights) -> :mod:`~xec_nlp.measure.fit` (one sphere, with a profile library
-from :mod:`~xec_nlp.measure.library` as start) ->
+:mod:`~xec_nlp.measure.edges` (orientation, strays; the glass line from
+:mod:`~xec_nlp.measure.substrate`) -> :mod:`~xec_nlp.measure.fit` (one
+sphere, started from a :mod:`~xec_nlp.measure.library` node) ->
 :mod:`~xec_nlp.measure.population` (gamma and W of a material).
 :mod:`~xec_nlp.measure.synthetic` makes test data.
 """

@@ -101,7 +101,8 @@ class ProfileFit:
     ``k`` and ``w`` are dimensionless, ``R0`` (undeformed radius), ``axis``
     and ``z0`` are in the input's length unit; each ``*_std`` is one standard
     deviation (HAC, see module docs).  ``physical`` holds ``K_Pa``, ``W_N_per_m``
-    and their std when ``gamma`` was given.
+    and their std when ``gamma`` was given; ``edge_map`` the image's
+    :class:`~xec_nlp.measure.image.EdgeMap` when the fit came from an image.
     """
 
     k: float
@@ -125,6 +126,7 @@ class ProfileFit:
     theta: np.ndarray = field(repr=False)
     warnings: list = field(default_factory=list)
     physical: dict | None = None
+    edge_map: object = field(default=None, repr=False)   # EdgeMap, for fits of images
 
     @property
     def model_profile(self) -> np.ndarray:

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .edges import LevelledEdge, level_edge
+from .substrate import circle_fit
 
 SMOOTH_PX = 1.0
 
@@ -210,10 +211,7 @@ def _side_angle(edge: LevelledEdge, sign, floor, shift=0.0):
     local = p[(np.hypot(p[:, 0] - xc, p[:, 1]) < reach) & (p[:, 1] > zmin) & (out > 0)]
     if len(local) < 6:
         return (xc, 0.0), math.nan
-    A = np.column_stack([local[:, 0], local[:, 1], np.ones(len(local))])
-    sol, *_ = np.linalg.lstsq(A, local[:, 0] ** 2 + local[:, 1] ** 2, rcond=None)
-    cx, cz = sol[0] / 2, sol[1] / 2
-    r = math.sqrt(max(sol[2] + cx**2 + cz**2, 0.0))
+    cx, cz, r = circle_fit(local[:, 0], local[:, 1])
     if r <= abs(cz):   # the circle does not reach the glass: a point contact
         return (cx, 0.0), 180.0
     roots = cx + np.array([-1.0, 1.0]) * math.sqrt(r * r - cz * cz)
