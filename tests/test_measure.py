@@ -193,9 +193,14 @@ REAL = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "real-image
 
 @pytest.mark.skipif(not os.path.isdir(REAL), reason="real photographs not beside the checkout")
 def test_real_photographs():
+    """The edge map reproduces the published angles within 3 degrees, and says
+    so when a photo shows no flat substrate (read beside the checkout, never copied)."""
     from xec_nlp.measure.image import edges_from_image
-    emap = edges_from_image(os.path.join(REAL, "opendropml_113.98.bmp"))
-    assert all(abs(a - 113.98) < 3 for a in emap.contact_angles), emap.contact_angles
+    published = {"opendrop_drop_on_surface.png": (124.4, 127.2), "pydsa_core_image.bmp": (85.1, 85.9),
+                 "opendropml_113.98.bmp": (113.98, 113.98)}
+    for name, ref in published.items():
+        emap = edges_from_image(os.path.join(REAL, name))
+        assert all(abs(a - r) < 3 for a, r in zip(emap.contact_angles, ref)), (name, emap.contact_angles)
     hairy = edges_from_image(os.path.join(REAL, "opendropml_359_CA162.bmp"))
     assert any("no flat substrate" in s for s in hairy.warnings)
 

@@ -109,14 +109,14 @@ def _validate(x, z):
     return np.column_stack([x, z])
 
 
-def _components(reps, radius):
+def connected_components(reps, radius):
     """Connected components of points closer than ``radius``."""
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from scipy.sparse.csgraph import connected_components as components
     pairs = kdtree(reps).query_pairs(radius, output_type="ndarray")
     m = len(reps)
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
-    return connected_components(graph, directed=False)[1]
+    return components(graph, directed=False)[1]
 
 
 def level_edge(x, z, *, z_down: bool | None = None, max_tilt_deg: float = 8.0, rng=0) -> LevelledEdge:
@@ -177,7 +177,7 @@ def _assemble(raw, pts, sub, z_down) -> LevelledEdge:
     if idx.size < 10:
         raise ValueError("no sphere: fewer than 10 edge points lie above the substrate line")
     spacing = float(np.median(weights[idx]))
-    labels = _components(reps[idx], 6.0 * max(spacing, cell))
+    labels = connected_components(reps[idx], 6.0 * max(spacing, cell))
     sizes = np.bincount(labels, weights=weights[idx])
     big = sizes >= 0.1 * sizes.max()
     obj[idx[~big[labels]]] = False

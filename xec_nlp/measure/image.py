@@ -13,7 +13,14 @@ phase thresholded half-way between air and object, holes filled (the bright
 lensing spot inside a sphere), specks removed, a pipette or needle that
 reaches down from the top border cut off where it widens into the object;
 the largest dark component kept; its outline traced at sub-pixel precision
-by ``skimage.measure.find_contours`` on the lightly smoothed grey image.
+by ``skimage.measure.find_contours`` on the lightly smoothed grey image, at
+the level half-way between the air and the *sphere's* grey (its upper part:
+a grey glass or the reflection in it would otherwise shift the sphere's edge).
+Moving the points to the maximum of the gradient magnitude instead (for all
+points, or for the glass's only) was measured on rendered views and biased
+stiff spheres (k = 150: w +0.04 to +0.05, k = 60: -0.05) where the iso-contour
+is within 0.02; a grey glass with the sphere's reflection in it remains the
+case the iso-contour gets wrong (see the README's shortfalls).
 The glass line, the orientation and the strays are then those of
 :func:`xec_nlp.measure.edges.level_edge`, which keeps only the edge above
 the highest flat line (the glass's top, not its lower edge or a reflection
@@ -31,7 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .edges import LevelledEdge, level_edge
-from .substrate import circle_fit
+from .edges import connected_components
+from .substrate import circle_fit, kdtree
 
 SMOOTH_PX = 1.0
 
@@ -167,8 +175,7 @@ def _segment(img, inverted):
     g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
     air_level = float(np.median(g[air]))
     dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
-    level = 0.5 * (air_level + dark_level)
-    mask = g < level
+    mask = g < 0.5 * (air_level + dark_level)
     mask, needle = _cut_needle(mask)
     mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
     labels = ski.measure.label(mask)
@@ -177,6 +184,13 @@ def _segment(img, inverted):
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
     obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
+    # the sphere's own grey: the top quarter of the object, far from the glass
+    rows = np.flatnonzero(obj.any(axis=1))
+    top = obj & (np.arange(obj.shape[0])[:, None] <= rows[0] + 0.25 * (rows[-1] - rows[0]))
+    body = ndimage.binary_erosion(top, iterations=2)
+    if body.sum() > 20:
+        dark_level = float(np.median(g[body]))
+    level = 0.5 * (air_level + dark_level)
     return g, obj, level, inverted, needle, air_level, dark_level
 
 
@@ -201,14 +215,21 @@ def _side_angle(edge: LevelledEdge, sign, floor, shift=0.0):
     above the glass that counts as object (a pixel or two)."""
     p = edge.points - np.array([0.0, shift])
     zmin = max(3.0 * edge.noise, floor)
-    out = (p[:, 0] - edge.axis) * sign
-    low = p[(p[:, 1] > zmin) & (p[:, 1] < zmin + 0.1 * edge.apex) & (out > 0)]
+    zmax = zmin + 0.3 * edge.apex
+    p = p[((p[:, 0] - edge.axis) * sign > 0) & (p[:, 1] > zmin) & (p[:, 1] < zmax)]
+    if len(p) < 6:
+        return (math.nan, math.nan), math.nan
+    # the object's own outline: the connected piece that reaches up into the
+    # body (bumps of a ragged glass edge above zmin are pieces of their own)
+    spacing = float(np.median(kdtree(p).query(p, k=2)[0][:, 1]))
+    labels = connected_components(p, 4.0 * max(spacing, floor))
+    p = p[labels == labels[np.argmax(p[:, 1])]]
+    low = p[p[:, 1] < zmin + 0.1 * edge.apex]
     if len(low) < 3:
         return (math.nan, math.nan), math.nan
     xc = float(low[np.argmax((low[:, 0] - edge.axis) * sign), 0])
-    base = 2.0 * abs(xc - edge.axis)
-    reach = 0.25 * base
-    local = p[(np.hypot(p[:, 0] - xc, p[:, 1]) < reach) & (p[:, 1] > zmin) & (out > 0)]
+    reach = 0.5 * abs(xc - edge.axis)           # a quarter of the base width
+    local = p[np.hypot(p[:, 0] - xc, p[:, 1]) < reach]
     if len(local) < 6:
         return (xc, 0.0), math.nan
     cx, cz, r = circle_fit(local[:, 0], local[:, 1])

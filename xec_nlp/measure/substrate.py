@@ -132,9 +132,11 @@ def _end_runs(reps, weights, tilt, offset, inl, off_weight, gap):
             break
     if not keep:
         return idx
-    # a stub at the other end (the bottom of a side without glass) is not glass
+    # a stub at the other end (the bottom of a side without glass, a foot
+    # rising within the band) is short against the glass and against the edge
     longest = max(np.ptp(along[r]) for r in keep)
-    keep = [r for r in keep if np.ptp(along[r]) >= 0.25 * longest]
+    extent = np.ptp(along)
+    keep = [r for r in keep if np.ptp(along[r]) >= min(0.25 * longest, MIN_GLASS * extent)]
     return np.unique(np.concatenate(keep))
 
 
