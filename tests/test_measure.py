@@ -212,3 +212,34 @@ def test_default_library_is_cached(tmp_path, monkeypatch):
     assert len(files) == 1 and files[0].suffix == ".npz"
     b = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)
     assert np.array_equal(a.profiles, b.profiles)
+
+
+def test_batch_on_a_dask_executor_writes_a_row_per_file_and_resumes(library, tmp_path):
+    """Images and CSVs fitted on Dask's executor unchanged; each row written as
+    it finishes; resume skips what is there; a bad file is an error row."""
+    distributed = pytest.importorskip("distributed")
+    from skimage import io
+    from xec_nlp.measure.batch import fit_files
+    files = []
+    for i, (k, w) in enumerate([(2.0, 1.8), (8.0, 1.7)]):
+        img, _ = syn.render_side_view(truth(k, w), 20.0, 0.25, rng=i)
+        path = tmp_path / f"s{i}.png"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            io.imsave(path, img)
+        files.append(str(path))
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,z\n1,2\n")
+    out = tmp_path / "fits.csv"
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2,
+                            dashboard_address=None) as client:
+        res = fit_files(files + [str(bad)], library, out, executor=client.get_executor(),
+                        pixel_size=0.25)
+    assert len(res) == 3 and sum(r.error is not None for r in res) == 1
+    import csv as csv_mod
+    with open(out, newline="") as fh:
+        rows = {r["file"]: r for r in csv_mod.DictReader(fh)}
+    assert set(rows) == set(files + [str(bad)])
+    assert abs(float(rows[files[0]]["k"]) / 2.0 - 1) < 0.1 and rows[str(bad)]["success"] == "False"
+    again = fit_files(files + [str(bad)], library, out, resume=True, pixel_size=0.25)
+    assert again == []

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import math
 import os
 import sys
@@ -207,11 +208,7 @@ if __name__ == "__main__":
     raise SystemExit(sweep_main())
 
 
-IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg")
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
-FIT_FIELDS = ("file", "k", "k_std", "w", "w_std", "R0", "R0_std", "residual_rms", "noise",
-              "n_points", "contact_angle_left", "contact_angle_right", "K_Pa", "K_Pa_std",
-              "W_N_per_m", "W_std", "success", "message", "warnings")
 
 
 def _fit_parser():
@@ -234,57 +231,31 @@ def _fit_parser():
                    help="fit gamma and W of the material from all files (needs --K)")
     p.add_argument("--K", type=float, help="rigidity K of the material [Pa] (with --population)")
     p.add_argument("--workers", type=int, default=1, help="processes for many files (default 1)")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="fit on a Dask distributed scheduler at ADDRESS ('local': a local cluster "
+                        "of --workers processes); needs the [dask] extra")
     p.add_argument("--resume", action="store_true", help="skip files already in fits.csv")
     p.add_argument("--out", default="fit_out", help="output folder")
     return p
 
 
-def _fit_one(path, library, args_dict):
-    """Fit one file (runs in a worker); returns (row, fit or None, error or None)."""
-    from .measure import fit as fit_mod
-    unit = UNITS[args_dict["unit"]]
-    try:
-        if path.lower().endswith(IMAGE_SUFFIXES):
-            from .measure.image import fit_image
-            fit = fit_image(path, args_dict["pixel_size"], library, gamma=args_dict["gamma"],
-                            length_unit=unit)
-        else:
-            with open(path, newline="") as fh:
-                rows = list(csv.DictReader(fh))
-            if not rows or "x" not in rows[0] or "z" not in rows[0]:
-                raise ValueError("a CSV needs columns x and z")
-            x = np.array([float(r["x"]) for r in rows])
-            z = np.array([float(r["z"]) for r in rows])
-            fit = fit_mod.fit_profile(x, z, library, gamma=args_dict["gamma"], length_unit=unit,
-                                      z_down=args_dict["z_down"])
-    except (ValueError, KeyError, OSError) as err:
-        return {"file": path, "success": False, "message": f"error: {err}"}, None, str(err)
-    row = {"file": path, **fit.row()}
-    emap = fit.edge_map
-    if emap is not None:
-        row["contact_angle_left"], row["contact_angle_right"] = emap.contact_angles
-    _overlay(fit, path, os.path.join(args_dict["out"], os.path.splitext(os.path.basename(path))[0]
-                                     + "_fit.png"))
-    return row, fit, None
-
-
 def fit_main(argv=None) -> int:
     """``xec-fit``: see ``xec-fit --help``."""
     from .measure import library as lib_mod
+    from .measure.batch import fit_files, is_image
     from .measure.population import fit_population
-    from .progress import progress
     parser = _fit_parser()
     args = parser.parse_args(argv)
     try:
         import scipy.spatial  # noqa: F401  (edge ingestion)
-        if any(f.lower().endswith(IMAGE_SUFFIXES) for f in args.files):
+        if any(is_image(f) for f in args.files):
             import skimage  # noqa: F401
     except ImportError:
         parser.error("fitting needs the image extra: pip install 'xec_nlp[image]'")
     for path in args.files:
         if not os.path.exists(path):
             parser.error(f"file {path} does not exist")
-    images = [f for f in args.files if f.lower().endswith(IMAGE_SUFFIXES)]
+    images = [f for f in args.files if is_image(f)]
     if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error("--pixel-size (> 0, in --unit) is needed for images")
     if args.gamma is not None and not (math.isfinite(args.gamma) and args.gamma > 0):
@@ -293,36 +264,50 @@ def fit_main(argv=None) -> int:
         parser.error("--population needs --K > 0 [Pa]")
     if args.workers < 1:
         parser.error("--workers must be >= 1")
+    if args.dask:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            parser.error("--dask needs the dask extra: pip install 'xec_nlp[dask]'")
     if args.library and not os.path.exists(args.library):
         parser.error(f"--library {args.library} does not exist")
     library = lib_mod.ProfileLibrary.load(args.library) if args.library else lib_mod.default_library()
     os.makedirs(args.out, exist_ok=True)
     csv_path = os.path.join(args.out, "fits.csv")
-    done = set()
-    if args.resume and os.path.exists(csv_path):
-        with open(csv_path, newline="") as fh:
-            done = {r["file"] for r in csv.DictReader(fh)}
-    elif os.path.exists(csv_path):
-        os.remove(csv_path)
-    todo = [f for f in args.files if f not in done]
-    opts = {"unit": args.unit, "pixel_size": args.pixel_size, "gamma": args.gamma, "out": args.out,
-            "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
-    new = not os.path.exists(csv_path)
-    status, fits = 0, []
+    options = {"pixel_size": args.pixel_size, "length_unit": UNITS[args.unit], "gamma": args.gamma,
+               "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
     print(f"| file | k | w | R0 [{args.unit}] | rms / noise | note |")
     print("|---|---|---|---|---|---|")
-    with open(csv_path, "a", newline="") as fh, progress(total=len(todo), desc="fits") as bar:
-        writer = csv.DictWriter(fh, fieldnames=FIT_FIELDS, extrasaction="ignore")
-        if new:
-            writer.writeheader()
-        if args.workers > 1 and len(todo) > 1:
-            import concurrent.futures
-            with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
-                results = (f.result() for f in concurrent.futures.as_completed(
-                    [pool.submit(_fit_one, path, library, opts) for path in todo]))
-                status, fits = _report(results, writer, fh, bar)
-        else:
-            status, fits = _report((_fit_one(path, library, opts) for path in todo), writer, fh, bar)
+
+    def report(res):
+        if res.error is not None:
+            print(f"| {res.path} | - | - | - | - | error: {res.error} |")
+            return
+        fit = res.fit
+        note = "; ".join([fit.message] + fit.warnings)
+        print(f"| {res.path} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
+              f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.residual_rms / max(fit.noise, 1e-300):.2f} | {note} |")
+        if fit.physical:
+            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
+        _overlay(fit, res.path, os.path.join(args.out, os.path.splitext(os.path.basename(res.path))[0]
+                                             + "_fit.png"))
+
+    run = functools.partial(fit_files, args.files, library, csv_path, resume=args.resume,
+                            on_result=report, **options)
+    if args.dask:
+        from distributed import Client
+        client = (Client(n_workers=args.workers, threads_per_worker=1, dashboard_address=None)
+                  if args.dask == "local" else Client(args.dask))
+        with client:
+            results = run(executor=client.get_executor())
+    elif args.workers > 1:
+        import concurrent.futures
+        with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
+            results = run(executor=pool)
+    else:
+        results = run()
+    fits = [r.fit for r in results if r.fit is not None]
+    status = 1 if any(r.error for r in results) else 0
     if args.population:
         if not fits:
             print("xec-fit: no fit succeeded: no population fit", file=sys.stderr)
@@ -339,25 +324,6 @@ def fit_main(argv=None) -> int:
         ax.figure.savefig(os.path.join(args.out, "population.png"), dpi=120)
     print(f"wrote {csv_path}", file=sys.stderr)
     return status
-
-
-def _report(results, writer, fh, bar):
-    status, fits = 0, []
-    for row, fit, err in results:
-        writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
-        fh.flush()
-        bar.update(1)
-        if err is not None:
-            print(f"| {row['file']} | - | - | - | - | error: {err} |")
-            status = 1
-            continue
-        fits.append(fit)
-        note = "; ".join([fit.message] + fit.warnings)
-        print(f"| {row['file']} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
-              f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.residual_rms / max(fit.noise, 1e-300):.2f} | {note} |")
-        if fit.physical:
-            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
-    return status, fits
 
 
 def _overlay(fit, source, path):
