@@ -243,3 +243,17 @@ def test_batch_on_a_dask_executor_writes_a_row_per_file_and_resumes(library, tmp
     assert abs(float(rows[files[0]]["k"]) / 2.0 - 1) < 0.1 and rows[str(bad)]["success"] == "False"
     again = fit_files(files + [str(bad)], library, out, resume=True, pixel_size=0.25)
     assert again == []
+
+
+def test_stiff_sphere_images_over_noise_draws(library, model):
+    """k = 150 from images, six noise draws: within the tolerances every time.
+    Stated shortfall (README): w is biased by +0.014 to +0.020, about 4 of its
+    sigmas, because the blur rounds the air wedge at the contact line and at
+    this k the foot is sub-pixel; the sigma covers the noise, not that bias."""
+    from xec_nlp.measure.image import fit_image
+    prof = truth(150.0, 1.7)
+    for seed in range(6):
+        img, _ = syn.render_side_view(prof, 60.0, 0.35, rng=seed, psf_px=1.5, glass=(0.6, 0.6), bits=16)
+        fit = fit_image(img, 0.35, library, model=model)
+        assert abs(fit.k / 150.0 - 1) < 0.10 and abs(fit.w - 1.7) < 0.02, (seed, fit.k, fit.w)
+        assert abs(fit.R0 / 60.0 - 1) < 0.01

@@ -6,7 +6,7 @@ sphere dark on bright air, or inverted), as a 2-D or colour array or a file
 (PNG, TIFF, BMP, JPEG; 8 or 16 bit).  Output: an :class:`EdgeMap` in the
 length unit of ``pixel_size`` with ``z`` up.
 
-Steps: grey levels normalised by their 0.5 and 99.5 percentiles; contrast
+Steps: grey levels scaled by their 99.5 percentile; contrast
 detected from the top rows (air) unless ``inverted`` is given; uneven
 illumination divided out by a quadratic surface fitted to the air; the dark
 phase thresholded half-way between air and object, holes filled (the bright
@@ -57,7 +57,8 @@ def _skimage():
 
 
 def load_image(image) -> np.ndarray:
-    """A 2-D float array in [0, 1] from an array or a file (grey or colour, 8 or 16 bit)."""
+    """A 2-D float array in [0, 1] (scaled by the 99.5 percentile) from an
+    array or a file (grey or colour, 8 or 16 bit)."""
     ski = _skimage()
     if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
         import os
@@ -77,9 +78,13 @@ def load_image(image) -> np.ndarray:
     if min(arr.shape) < 16:
         raise ValueError(f"image of {arr.shape} pixels is too small")
     lo, hi = np.percentile(arr, [0.5, 99.5])
-    if hi <= lo:
+    if hi <= lo or hi <= 0:
         raise ValueError("image has no contrast (all pixels alike)")
-    return np.clip((arr - lo) / (hi - lo), 0.0, 1.0)
+    # scaled, not stretched: illumination multiplies the grey levels, so only
+    # with zero kept at zero does dividing by the air's background make the
+    # object's grey uniform across the image (a stretch would leave the glass,
+    # lit differently from the sphere's top, at another grey)
+    return np.clip(arr / hi, 0.0, 1.0)
 
 
 @dataclass

@@ -73,18 +73,12 @@ def sample_edge(profile, R0=20.0, *, sides=("left", "right"), glass=(1.0, 1.0), 
     return pts[:, 0], pts[:, 1]
 
 
-def _inside(px, pz, poly):
-    """Even-odd point-in-polygon test for arrays of points."""
-    inside = np.zeros(px.shape, dtype=bool)
-    x0, z0 = poly[:, 0], poly[:, 1]
-    x1, z1 = np.roll(x0, -1), np.roll(z0, -1)
-    for a, b, c, d in zip(x0, z0, x1, z1):
-        if b == d:
-            continue
-        cross = (b > pz) != (d > pz)
-        xint = a + (pz - b) * (c - a) / (d - b)
-        inside ^= cross & (px < xint)
-    return inside
+def _silhouette(profile, xm, zm):
+    """Inside the sphere's side view: ``0 <= z <= h`` and ``|x| <= rho(z)``
+    (the profile is a graph ``rho(z)``, z non-decreasing from the contact line)."""
+    z, rho = profile[:, 1], profile[:, 0]
+    z = np.maximum.accumulate(z)
+    return (zm >= 0) & (zm <= z[-1]) & (np.abs(xm) <= np.interp(zm, z, rho))
 
 
 def render_side_view(profile, R0=20.0, pixel_size=0.2, *, glass=(1.0, 1.0), margin=0.35,
@@ -141,13 +135,9 @@ def render_side_view(profile, R0=20.0, pixel_size=0.2, *, glass=(1.0, 1.0), marg
     X, Z = (cc - col0) / scale, (row0 - rr) / scale
     Xm = math.cos(t) * X + math.sin(t) * Z
     Zm = -math.sin(t) * X + math.cos(t) * Z
-    sphere = np.vstack([np.column_stack([-profile[::-1, 0], profile[::-1, 1]]),
-                        np.column_stack([profile[1:, 0], profile[1:, 1]])])
-    obj = _inside(Xm, Zm, sphere) | (Zm < 0)
-    if reflection:
-        obj_ref = _inside(Xm, -Zm, sphere) & (Zm < 0)
-    else:
-        obj_ref = np.zeros_like(obj)
+    glass_mask = Zm < 0
+    obj = _silhouette(profile, Xm, Zm) | glass_mask
+    obj_ref = _silhouette(profile, Xm, -Zm) & glass_mask if reflection else np.zeros_like(obj)
     if needle:
         obj |= (np.abs(Xm - 0.05) < 0.12) & (Zm > h + 0.12)
     if dust:
@@ -158,7 +148,7 @@ def render_side_view(profile, R0=20.0, pixel_size=0.2, *, glass=(1.0, 1.0), marg
             obj |= (Xm - cx) ** 2 + (Zm - cz) ** 2 < (rng.uniform(2, 5) / scale) ** 2
     level = np.where(obj, dark, air)
     if reflection:  # glass a shade lighter than the sphere, its mirror image dark in it
-        level = np.where((Zm < 0) & ~obj_ref, 0.35, level)
+        level = np.where(glass_mask & ~obj_ref, 0.35, level)
     if bright_spot:
         spot = (Xm ** 2 + (Zm - 0.45 * h) ** 2) < (0.15 * min(h, rho0)) ** 2
         level = np.where(spot, 0.7, level)
