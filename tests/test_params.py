@@ -64,3 +64,43 @@ def test_mesh_size_is_validated():
         xec_nlp.XECModel(n=4)
     with pytest.raises(ValueError, match="whole number"):
         xec_nlp.XECModel(n=100.5)
+
+
+def test_non_integer_mesh_is_refused():
+    import xec_nlp
+    with pytest.raises(ValueError, match="n = 10.5 must be a whole number"):
+        xec_nlp.solve_xec(1.0, 1.9, n=10.5)
+
+
+def test_continuation_reuses_the_model_solve_xec_built():
+    import xec_nlp
+    from xec_nlp.solver import cached_xec_model
+    xec_nlp.solve_xec(1.0, 1.9, n=48)
+    model = cached_xec_model(48)
+    built = model.__dict__.get("_warm")
+    xec_nlp.continuation([0.5, 1.0], w=1.9, n=48)
+    assert built is not None and model.__dict__.get("_warm") is built
+
+
+def test_physical_sweep_from_the_shell(tmp_path):
+    """Realistic SI values (the issue's example) run; k matches K R0 / gamma;
+    bad physical options exit 2 with one line naming the option."""
+    import csv
+    import subprocess
+    import sys
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "xec_nlp.cli", "--R0", "20e-6", "--gamma", "0.02", "--W", "0.039",
+           "--K-range", "100", "1e5", "--nk", "3", "--model", "xec", "--no-figures", "--out", str(out)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    with open(out / "sweep.csv", newline="") as fh:
+        ks = sorted(float(r["k"]) for r in csv.DictReader(fh))
+    assert ks[0] == pytest.approx(100 * 20e-6 / 0.02) and ks[-1] == pytest.approx(1e5 * 20e-6 / 0.02)
+    for bad, name in ((["--R0", "-1", "--gamma", "0.02"], "--R0"),
+                      (["--R0", "2e-5", "--gamma", "0.02", "--W", "0.05"], "--W"),
+                      (["--R0", "2e-5", "--gamma", "0.02", "--K-range", "1e5", "100"], "--K-range")):
+        done = subprocess.run([sys.executable, "-m", "xec_nlp.cli", *bad, "--out", str(tmp_path / "x")],
+                              capture_output=True, text=True)
+        assert done.returncode == 2, (bad, done.stderr)
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and name in lines[0], done.stderr

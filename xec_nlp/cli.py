@@ -52,17 +52,30 @@ def _parser():
     return p
 
 
+def _positive(name, value):
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value} must be a finite value > 0")
+    return value
+
+
 def _resolve_physical(args):
-    given = [args.R0 is not None, args.gamma is not None]
-    if not any(given) and args.W is None and args.K_range is None:
+    """SI options -> dimensionless ``w`` and ``k`` range (``k = K R0 / gamma``,
+    ``w = W / gamma``); a ValueError names the option and its valid range."""
+    if all(v is None for v in (args.R0, args.gamma, args.W, args.K_range)):
         return
-    if not all(given):
-        raise SystemExit("xec-sweep: physical input needs both --R0 [m] and --gamma [N/m]")
+    if args.R0 is None or args.gamma is None:
+        raise ValueError("physical input needs both --R0 [m] and --gamma [N/m]")
+    R0, gamma = _positive("--R0 [m]", args.R0), _positive("--gamma [N/m]", args.gamma)
     if args.W is not None:
-        args.w = [Params.from_physical(K=1.0, R0=args.R0, gamma=args.gamma, W=W).w for W in args.W]
+        for W in args.W:
+            if not (math.isfinite(W) and 0 < W < 2 * gamma):
+                raise ValueError(f"--W = {W} N/m must lie in (0, 2 gamma) = (0, {2 * gamma:g}) N/m")
+        args.w = [W / gamma for W in args.W]
     if args.K_range is not None:
-        args.kmin, args.kmax = (Params.from_physical(K=K, R0=args.R0, gamma=args.gamma, W=1.0).k
-                                for K in args.K_range)
+        Kmin, Kmax = (_positive("--K-range [Pa]", K) for K in args.K_range)
+        if not Kmin < Kmax:
+            raise ValueError(f"--K-range {Kmin:g} {Kmax:g}: need KMIN < KMAX [Pa]")
+        args.kmin, args.kmax = Kmin * R0 / gamma, Kmax * R0 / gamma
 
 
 def _key(model, w, k):
@@ -117,8 +130,8 @@ class _Writer:
 
 
 def run_sweep(args) -> dict:
-    """Run the sweep described by parsed arguments; returns timing figures."""
-    _resolve_physical(args)
+    """Run the sweep described by parsed arguments (physical options already
+    resolved by :func:`_resolve_physical`); returns timing figures."""
     b_over_k = b_over_k_from_poisson(args.nu) if args.nu is not None else args.b_over_k
     ks = np.geomspace(args.kmin, args.kmax, args.nk)
     os.makedirs(args.out, exist_ok=True)
@@ -186,6 +199,7 @@ def make_figures(out, xec_model, b_over_k, w=None):
 def sweep_main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
+        _resolve_physical(args)
         for w in args.w:
             Params(k=1.0, w=w)
         if args.kmin <= 0 or args.kmax <= args.kmin or not math.isfinite(args.kmax):

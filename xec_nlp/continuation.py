@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 
 from .solution import ROW_FIELDS, Solution
-from .solver import TEAModel, XECModel
+from .solver import TEAModel, XECModel, cached_tea_model, cached_xec_model
 
 MODELS = ("xec", "tea")
 
@@ -90,7 +90,8 @@ def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None
     start : float, optional
         The ``k`` to start from (cold); default: the geometric middle of ``ks``.
     solver : XECModel or TEAModel, optional
-        A model to reuse (its ``n`` wins over ``n``).
+        A model to reuse (its ``n`` wins over ``n``); default: the cached
+        model of :func:`~xec_nlp.solver.solve_xec` for ``n``.
     max_halvings : int
         How many times a failed step is halved in ``log k`` before giving up.
     predictor : bool
@@ -113,8 +114,8 @@ def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None
     b_over_k = float(b_over_k)
     if math.isnan(b_over_k) or b_over_k < 0:
         raise ValueError(f"b_over_k = {b_over_k} must be >= 0 (inf allowed)")
-    if solver is None:
-        solver = XECModel(n=n) if model == "xec" else TEAModel(n_profile=n)
+    if solver is None:   # the model solve_xec / solve_tea use: built once per process
+        solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)
     order = np.argsort(arr)
     ks_sorted = arr[order]
     i0 = _start_index(ks_sorted, start)

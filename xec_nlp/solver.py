@@ -315,6 +315,17 @@ class XECModel:
         return sol
 
 
+def _whole(name, value, minimum):
+    """A whole number >= minimum, or a ValueError naming it (10.5 is not 10)."""
+    try:
+        ok = int(value) == value and value >= minimum
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} = {value!r} must be a whole number >= {minimum}")
+    return int(value)
+
+
 @functools.lru_cache(maxsize=16)
 def _cached_xec(n, grading, options_items):
     return XECModel(n=n, grading=grading, **dict(options_items))
@@ -325,10 +336,22 @@ def _cached_tea(n_profile):
     return TEAModel(n_profile)
 
 
+def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
+    """The XEC model :func:`solve_xec` uses for this mesh and these options
+    (built once per process and shared)."""
+    return _cached_xec(_whole("n", n, problems.MIN_SEGMENTS), float(grading),
+                       tuple(sorted(options.items())))
+
+
+def cached_tea_model(n_profile=200) -> "TEAModel":
+    """The TEA model :func:`solve_tea` uses (built once per process and shared)."""
+    return _cached_tea(_whole("n_profile", n_profile, 2))
+
+
 def solve_tea(k, w, s=1.0, *, n_profile=200, raise_on_failure=True) -> Solution:
     """Equilibrium of the TEA model (no foot) at rigidity ``k``, adhesion ``w``,
     surface tension ``s`` (dimensionless, see :mod:`xec_nlp.params`)."""
-    return _cached_tea(int(n_profile)).solve(k, w, s, raise_on_failure=raise_on_failure)
+    return cached_tea_model(n_profile).solve(k, w, s, raise_on_failure=raise_on_failure)
 
 
 def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
@@ -355,5 +378,5 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
         IPOPT options (for example ``tol=1e-8``).  Models are cached per
         ``(n, grading, options)``, so repeated calls do not rebuild.
     """
-    model = _cached_xec(int(n), float(grading), tuple(sorted(options.items())))
+    model = cached_xec_model(n, grading, **options)
     return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)
