@@ -104,3 +104,24 @@ def test_physical_sweep_from_the_shell(tmp_path):
         assert done.returncode == 2, (bad, done.stderr)
         lines = done.stderr.strip().splitlines()
         assert len(lines) == 1 and name in lines[0], done.stderr
+
+
+def test_cached_models_are_not_shared_between_threads():
+    """Two threads get two models (CasADi solvers must not run concurrently);
+    sweeps run on both at once agree; a thread reuses its own model."""
+    import threading
+    from xec_nlp.solver import cached_xec_model
+    models, sweeps = {}, {}
+
+    def work(name):
+        models[name] = cached_xec_model(40)
+        sweeps[name] = xec_nlp.continuation([0.5, 1.0, 2.0], w=1.8, n=40)
+        assert cached_xec_model(40) is models[name]
+
+    threads = [threading.Thread(target=work, args=(name,)) for name in ("a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert set(models) == {"a", "b"} and models["a"] is not models["b"]
+    assert all(x.energy == pytest.approx(y.energy, rel=1e-9) for x, y in zip(sweeps["a"], sweeps["b"]))

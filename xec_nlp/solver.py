@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time
 
 import casadi as ca
@@ -326,26 +327,28 @@ def _whole(name, value, minimum):
     return int(value)
 
 
+# Cached per thread too: CasADi's solver objects must not run in two threads
+# at once (a Dask worker runs tasks on several threads of one process).
 @functools.lru_cache(maxsize=16)
-def _cached_xec(n, grading, options_items):
+def _cached_xec(n, grading, options_items, thread):
     return XECModel(n=n, grading=grading, **dict(options_items))
 
 
-@functools.lru_cache(maxsize=4)
-def _cached_tea(n_profile):
+@functools.lru_cache(maxsize=8)
+def _cached_tea(n_profile, thread):
     return TEAModel(n_profile)
 
 
 def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
     """The XEC model :func:`solve_xec` uses for this mesh and these options
-    (built once per process and shared)."""
+    (built once per thread and reused)."""
     return _cached_xec(_whole("n", n, problems.MIN_SEGMENTS), float(grading),
-                       tuple(sorted(options.items())))
+                       tuple(sorted(options.items())), threading.get_ident())
 
 
 def cached_tea_model(n_profile=200) -> "TEAModel":
-    """The TEA model :func:`solve_tea` uses (built once per process and shared)."""
-    return _cached_tea(_whole("n_profile", n_profile, 2))
+    """The TEA model :func:`solve_tea` uses (built once per thread and reused)."""
+    return _cached_tea(_whole("n_profile", n_profile, 2), threading.get_ident())
 
 
 def solve_tea(k, w, s=1.0, *, n_profile=200, raise_on_failure=True) -> Solution:
