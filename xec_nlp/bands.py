@@ -16,7 +16,7 @@ import numpy as np
 from . import geometry
 from .landscape import DegenerateActiveSetError, reduced_hessian
 from .solution import Solution
-from .solver import XECModel, _cached_tea, _cached_xec, _tea_energy_on_manifold
+from .solver import XECModel, _tea_energy_on_manifold, cached_tea_model, cached_xec_model
 
 
 @dataclass
@@ -56,7 +56,7 @@ def constrained_profile(model, params, name, values, start: Solution):
 
 
 def _tea_band(k, w, s, eps):
-    sol = _cached_tea(200).solve(k, w, s)
+    sol = cached_tea_model(200).solve(k, w, s)
     threshold = sol.energy + eps * abs(sol.energy)
     f = lambda h: float(_tea_energy_on_manifold(np.array(h), k, w, s)) - threshold
 
@@ -93,7 +93,7 @@ def energy_band(k, w, s=1.0, b=None, eps=0.01, model="xec", n=200, points=10) ->
         return _tea_band(k, w, s, eps)
     if model != "xec":
         raise ValueError(f"model = {model!r} must be 'xec' or 'tea'")
-    xm = _cached_xec(int(n), 0.0, ())
+    xm = cached_xec_model(n)
     sol = xm.solve(k, w, s, b)
     params = sol.params
     threshold = sol.energy + eps * abs(sol.energy)

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .solution import Solution
-from .solver import TEAModel, _cached_tea, _cached_xec, _param_vector
+from .solver import TEAModel, _param_vector, cached_tea_model, cached_xec_model
 
 PARAMETERS = ("k", "w", "s", "b")
 OUTPUTS = ("h", "R", "contact_radius", "foot_volume", "energy")
@@ -68,8 +68,8 @@ def _model_for(solution: Solution, model=None):
     if model is not None:
         return model
     if solution.x.size <= 3:
-        return _cached_tea(solution.n)
-    return _cached_xec(solution.n, solution.grading, ())
+        return cached_tea_model(solution.n)
+    return cached_xec_model(solution.n, solution.grading)
 
 
 def _nlp_of(solution, model):
