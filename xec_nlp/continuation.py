@@ -1,11 +1,12 @@
-"""Continuation in the rigidity k: each point warm-started from its neighbour.
+"""Continuation in one parameter: each point warm-started from its neighbour.
 
-Room: *analysis*.  Walks a list of ``k`` values outward from a starting point
-in both directions, passing each converged solution (primal values and
-multipliers) as the warm start of the next.  A failed step is retried through
-intermediate points (halving the step in ``log k``); a point that still fails
-is recorded with ``success=False`` and the walk goes on from the last good
-solution.
+Room: *analysis*.  Walks a list of values of one parameter (``k`` by default,
+or ``w``, ``s``, ``b``) outward from a starting point in both directions,
+passing each converged solution (primal values and multipliers) as the warm
+start of the next.  A failed step is retried through intermediate points
+(halving the step); a point that still fails is recorded with
+``success=False`` and the walk goes on from the last good solution.
+Grids in two parameters are rows of such walks (:func:`grid`).
 """
 
 from __future__ import annotations
@@ -17,25 +18,34 @@ from typing import Callable
 
 import numpy as np
 
+from .params import Params
 from .solution import ROW_FIELDS, Solution
 from .solver import TEAModel, XECModel, cached_tea_model, cached_xec_model
 
 MODELS = ("xec", "tea")
+#: parameters a continuation can walk along, and whether its steps are taken in log scale
+VARIABLES = {"k": True, "w": False, "s": True, "b": True}
 
 
 @dataclass
 class Sweep:
-    """Solutions of a continuation, one per ``k`` in the order given.
+    """Solutions of a continuation, one per value of ``vary`` in the order given.
 
     ``Sweep.table()`` is a dict of columns, ready for ``pandas.DataFrame`` or
     for plotting with matplotlib.
     """
 
-    ks: list
+    values: list
     solutions: list
     model: str
+    vary: str = "k"
     extra_solves: int = 0  # intermediate points solved by step halving
     log: list = field(default_factory=list)
+
+    @property
+    def ks(self) -> list:
+        """The rigidity of every point (the varied values when ``vary == "k"``)."""
+        return [sol.params.k for sol in self.solutions] if self.solutions else list(self.values)
 
     def table(self) -> dict:
         rows = [sol.as_row() for sol in self.solutions]
@@ -55,110 +65,190 @@ class Sweep:
         return all(sol.success for sol in self.solutions)
 
 
-def _start_index(ks: np.ndarray, start) -> int:
-    target = math.sqrt(ks.min() * ks.max()) if start is None else float(start)
-    return int(np.argmin(np.abs(np.log(ks) - math.log(target))))
+class _Axis:
+    """Coordinates of the walk: ``log v`` for the positive scale parameters, ``v`` for ``w``."""
+
+    def __init__(self, vary):
+        self.log = VARIABLES[vary]
+
+    def coord(self, v):
+        return math.log(v) if self.log else float(v)
+
+    def mid(self, a, b):
+        return math.sqrt(a * b) if self.log else 0.5 * (a + b)
 
 
-def _predict(history, k_next):
-    """Secant predictor in log k from the last two solutions (same mesh)."""
+def _start_index(values: np.ndarray, start, axis: _Axis) -> int:
+    coords = np.array([axis.coord(v) for v in values])
+    target = 0.5 * (coords.min() + coords.max()) if start is None else axis.coord(float(start))
+    return int(np.argmin(np.abs(coords - target)))
+
+
+def _predict(history, v_next, value_of, axis: _Axis):
+    """Secant predictor from the last two solutions (same mesh), in the walk's coordinate."""
     if len(history) < 2 or history[0].x.size != history[1].x.size or history[1].x.size <= 3:
         return history[-1] if history else None
     s0, s1 = history
-    t = (math.log(k_next) - math.log(s1.params.k)) / (math.log(s1.params.k) - math.log(s0.params.k))
+    c0, c1 = axis.coord(value_of(s0)), axis.coord(value_of(s1))
+    t = (axis.coord(v_next) - c1) / (c1 - c0)
     return dataclasses.replace(
         s1, x=s1.x + t * (s1.x - s0.x), lam_g=s1.lam_g + t * (s1.lam_g - s0.lam_g),
         lam_x=s1.lam_x + t * (s1.lam_x - s0.lam_x))
 
 
-def continuation(ks, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
-                 solver: XECModel | TEAModel | None = None, max_halvings=4, predictor=True,
+def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0) -> Params:
+    """The parameters of one point of a walk along ``vary``: the fixed values with
+    ``vary`` set to ``value``; ``b = b_over_k * k`` unless ``b`` is given."""
+    fixed = {"k": k, "w": w, "s": s, "b": b}
+    fixed[vary] = value
+    if fixed["k"] is None:
+        raise ValueError(f"a walk along {vary} needs the rigidity k (k=...)")
+    if fixed["b"] is None:
+        fixed["b"] = b_over_k * float(fixed["k"])
+    return Params(**fixed)
+
+
+def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
+                 vary="k", k=None, b=None, solver: XECModel | TEAModel | None = None,
+                 max_halvings=4, predictor=True,
                  on_solution: Callable[[Solution], None] | None = None) -> Sweep:
-    """Solve the model at every ``k`` of ``ks`` by continuation.
+    """Solve the model at every value of one parameter by continuation.
 
     Parameters
     ----------
-    ks : sequence of float
-        Rigidities (distinct, > 0), in any order; results keep this order.
+    values : sequence of float
+        Values of the parameter ``vary`` (distinct), in any order; results keep
+        this order.  With the default ``vary="k"`` these are the rigidities.
     w, s : float
-        Adhesion and surface tension.
+        Adhesion ``W/gamma`` and surface tension (fixed unless varied).
     b_over_k : float
-        Bulk modulus as a multiple of ``k`` (``inf``: no foot).
+        Bulk modulus as a multiple of ``k`` (``inf``: no foot), used when ``b``
+        is neither given nor varied.
     n : int
         Profile segments (XEC).
     model : {"xec", "tea"}
     start : float, optional
-        The ``k`` to start from (cold); default: the geometric middle of ``ks``.
+        The value to start from (cold); default: the middle of ``values``
+        (geometric for ``k``, ``s``, ``b``; arithmetic for ``w``).
+    vary : {"k", "w", "s", "b"}
+        The parameter walked along.  Steps, step halving and the predictor use
+        ``log`` of it for ``k``, ``s``, ``b`` and the value itself for ``w``.
+    k : float, optional
+        Fixed rigidity, needed when ``vary`` is not ``"k"``.
+    b : float, optional
+        Fixed bulk modulus (instead of ``b_over_k * k``).
     solver : XECModel or TEAModel, optional
         A model to reuse (its ``n`` wins over ``n``); default: the cached
         model of :func:`~xec_nlp.solver.solve_xec` for ``n``.
     max_halvings : int
-        How many times a failed step is halved in ``log k`` before giving up.
+        How many times a failed step is halved before giving up.
     predictor : bool
-        Start each step from the secant extrapolation (in ``log k``) of the
-        last two solutions, primal and dual, rather than from the last one.
+        Start each step from the secant extrapolation of the last two
+        solutions, primal and dual, rather than from the last one.
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
     """
     if model not in MODELS:
         raise ValueError(f"model = {model!r} must be one of {MODELS}")
-    ks_in = [float(k) for k in ks]
-    if not ks_in:
-        raise ValueError("ks is empty: give at least one rigidity k")
-    arr = np.array(ks_in)
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError("every k must be finite and > 0")
-    if len(set(ks_in)) != len(ks_in):
-        raise ValueError("ks has repeated values")
+    if vary not in VARIABLES:
+        raise ValueError(f"vary = {vary!r} must be one of {tuple(VARIABLES)}")
+    if model == "tea" and vary == "b":
+        raise ValueError("the TEA model has no bulk modulus b: vary k, w or s")
+    values_in = [float(v) for v in values]
+    if not values_in:
+        raise ValueError(f"no values of {vary} given: give at least one")
+    arr = np.array(values_in)
+    if not np.all(np.isfinite(arr)) or (VARIABLES[vary] and np.any(arr <= 0)):
+        raise ValueError(f"every {vary} must be finite" + (" and > 0" if VARIABLES[vary] else ""))
+    if len(set(values_in)) != len(values_in):
+        raise ValueError(f"the values of {vary} repeat")
     b_over_k = float(b_over_k)
     if math.isnan(b_over_k) or b_over_k < 0:
         raise ValueError(f"b_over_k = {b_over_k} must be >= 0 (inf allowed)")
+    fixed = {"k": k, "w": w, "s": s, "b": b, "b_over_k": b_over_k}
+    params_of = {v: point_params(vary, v, **fixed) for v in values_in}  # every point checked first
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
         solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)
+    axis = _Axis(vary)
     order = np.argsort(arr)
-    ks_sorted = arr[order]
-    i0 = _start_index(ks_sorted, start)
+    sorted_values = arr[order]
+    i0 = _start_index(sorted_values, start, axis)
     results: dict[int, Solution] = {}
-    sweep = Sweep(ks=ks_in, solutions=[], model=model)
+    sweep = Sweep(values=values_in, solutions=[], model=model, vary=vary)
 
-    def solve(k, warm):
+    def value_of(sol):
+        return getattr(sol.params, vary)
+
+    def solve(v, warm):
+        p = params_of[v] if v in params_of else point_params(vary, v, **fixed)
         if model == "tea":
-            return solver.solve(k, w, s, raise_on_failure=False)
-        return solver.solve(k, w, s, b_over_k * k, warm_start=warm, raise_on_failure=False)
+            return solver.solve(p.k, p.w, p.s, raise_on_failure=False)
+        return solver.solve(p.k, p.w, p.s, p.b, warm_start=warm, raise_on_failure=False)
 
-    def step(k_from, k_to, warm, depth):
-        sol = solve(k_to, warm)
+    def step(v_from, v_to, warm, depth):
+        sol = solve(v_to, warm)
         if sol.success or depth >= max_halvings or warm is None:
             return sol
-        k_mid = math.sqrt(k_from * k_to)
+        v_mid = axis.mid(v_from, v_to)
         sweep.extra_solves += 1
-        sweep.log.append(f"step {k_from:g} -> {k_to:g} failed ({sol.status}); trying via {k_mid:g}")
-        mid = step(k_from, k_mid, warm, depth + 1)
+        sweep.log.append(f"step {vary} {v_from:g} -> {v_to:g} failed ({sol.status}); "
+                         f"trying via {v_mid:g}")
+        mid = step(v_from, v_mid, warm, depth + 1)
         if not mid.success:
             return sol
-        return step(k_mid, k_to, mid, depth + 1)
+        return step(v_mid, v_to, mid, depth + 1)
 
     def record(j, sol):
         results[int(order[j])] = sol
         if on_solution is not None:
             on_solution(sol)
 
-    first = solve(ks_sorted[i0], None)
+    first = solve(float(sorted_values[i0]), None)
     record(i0, first)
     for direction in (1, -1):
         history = [first] if first.success else []
         j = i0 + direction
-        while 0 <= j < len(ks_sorted):
+        while 0 <= j < len(sorted_values):
+            v = float(sorted_values[j])
             last_good = history[-1] if history else None
-            k_prev = ks_sorted[j - direction] if last_good is None else last_good.params.k
-            warm = _predict(history, ks_sorted[j]) if predictor else last_good
-            sol = step(k_prev, ks_sorted[j], warm, 0)
+            v_prev = float(sorted_values[j - direction]) if last_good is None else value_of(last_good)
+            warm = _predict(history, v, value_of, axis) if predictor else last_good
+            sol = step(v_prev, v, warm, 0)
             if not sol.success and warm is not last_good:
-                sol = step(k_prev, ks_sorted[j], last_good, 0)  # predictor overshot
+                sol = step(v_prev, v, last_good, 0)  # predictor overshot
             record(j, sol)
             if sol.success:
                 history = (history + [sol])[-2:]
             j += direction
-    sweep.solutions = [results[i] for i in range(len(ks_in))]
+    sweep.solutions = [results[i] for i in range(len(values_in))]
     return sweep
+
+
+def grid(along, values, across, across_values, **fixed) -> list:
+    """A 2-D grid walked as continuations along ``along``, one row per value of ``across``.
+
+    Parameters
+    ----------
+    along, across : str
+        Two different parameters of :data:`VARIABLES`.
+    values, across_values : sequence of float
+        The values of each.
+    **fixed
+        Everything else :func:`continuation` takes (``w``, ``k``, ``model``,
+        ``solver``, ``on_solution``, ...).
+
+    Returns
+    -------
+    list of Sweep
+        One per value of ``across``, in order.
+    """
+    if along == across or across not in VARIABLES:
+        raise ValueError(f"a grid needs two different parameters of {tuple(VARIABLES)}, "
+                         f"got {along!r} and {across!r}")
+    rows = []
+    for v in across_values:
+        kwargs = dict(fixed)
+        kwargs[across] = float(v)
+        rows.append(continuation(values, vary=along, **kwargs))
+    return rows

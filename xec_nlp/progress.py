@@ -16,6 +16,9 @@ class _Silent:
     def update(self, n=1):
         pass
 
+    def write(self, line):
+        print(line, file=sys.stderr, flush=True)
+
     def __enter__(self):
         return self
 
@@ -24,8 +27,9 @@ class _Silent:
 
 
 def progress(total=None, desc="", enable=None, unit="it"):
-    """A context manager with ``update(n)``: a tqdm bar (time remaining) on a
-    terminal, nothing otherwise.  ``enable=None`` means "if stderr is a tty"."""
+    """A context manager with ``update(n)`` and ``write(line)``: a tqdm bar (time
+    remaining) on a terminal, nothing otherwise (``write`` then prints the line to
+    stderr).  ``enable=None`` means "if stderr is a tty"."""
     if enable is None:
         enable = sys.stderr.isatty()
     if enable:
@@ -33,5 +37,25 @@ def progress(total=None, desc="", enable=None, unit="it"):
             from tqdm import tqdm
         except ImportError:
             return _Silent()
-        return tqdm(total=total, desc=desc, unit=unit, leave=False, file=sys.stderr)
+        return _Bar(tqdm(total=total, desc=desc, unit=unit, leave=False, file=sys.stderr))
     return _Silent()
+
+
+class _Bar:
+    """A tqdm bar whose ``write`` prints a line above it, on stderr."""
+
+    def __init__(self, bar):
+        self.bar = bar
+
+    def update(self, n=1):
+        self.bar.update(n)
+
+    def write(self, line):
+        self.bar.write(line, file=sys.stderr)
+
+    def __enter__(self):
+        self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self.bar.__exit__(*exc)

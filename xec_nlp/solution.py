@@ -22,6 +22,13 @@ ROW_FIELDS = (
     "contact_angle_micro", "laplace_pressure", "iterations", "wall_time", "success", "status",
 )
 
+# the same point in SI units, units in the names (see Solution.physical_row)
+SI_FIELDS = (
+    "R0_m", "gamma_N_per_m", "K_Pa", "W_N_per_m", "B_Pa", "h_m", "R_m", "a_m",
+    "contact_radius_m", "foot_volume_m3", "hertz_J", "bulk_J", "surface_J", "adhesion_J",
+    "energy_J", "laplace_pressure_Pa",
+)
+
 
 @dataclass
 class Solution:
@@ -135,6 +142,23 @@ class Solution:
         out["laplace_pressure"] = self.laplace_pressure * u.pressure
         out["profile"] = self.profile * u.length
         return out
+
+    def physical_row(self, R0: float, gamma: float) -> dict:
+        """The columns of :data:`SI_FIELDS`: material parameters (``K = k gamma / R0``
+        [Pa], ``W = w gamma`` [N/m], ``B = b gamma / R0`` [Pa]) and the results of
+        :meth:`to_physical`, with their units in the names."""
+        u = Units(R0=R0, gamma=gamma)
+        phys = self.to_physical(R0, gamma)
+        p = self.params
+        row = {"R0_m": u.R0, "gamma_N_per_m": u.gamma, "K_Pa": p.k * u.pressure,
+               "W_N_per_m": p.w * u.gamma, "B_Pa": p.b * u.pressure}
+        for name in ("h", "R", "a", "contact_radius"):
+            row[f"{name}_m"] = phys[name]
+        row["foot_volume_m3"] = phys["foot_volume"]
+        for name in ("hertz", "bulk", "surface", "adhesion", "energy"):
+            row[f"{name}_J"] = phys[name]
+        row["laplace_pressure_Pa"] = phys["laplace_pressure"]
+        return {key: row[key] for key in SI_FIELDS}
 
 
 class SolverError(RuntimeError):
