@@ -9,6 +9,7 @@ import xec_nlp
 from xec_nlp.cli import sweep_main
 from xec_nlp.continuation import continuation
 from xec_nlp.solution import ROW_FIELDS
+from xec_nlp.store import read_index
 
 KS = list(np.geomspace(0.1, 200, 40))  # the paper's default sweep
 
@@ -82,27 +83,27 @@ def test_script_writes_every_file(tmp_path):
     out = tmp_path / "out"
     rc = sweep_main(["--nk", "4", "--kmin", "0.5", "--kmax", "20", "--n", "50", "--out", str(out)])
     assert rc == 0
-    for name in ("sweep.csv", "profiles.npz", "morphologies.png", "energy_terms.png",
-                 "cap_geometry.png"):
+    for name in ("sweep.csv", "profiles.f8", "profiles_index.csv", "morphologies.png",
+                 "energy_terms.png", "cap_geometry.png"):
         assert (out / name).stat().st_size > 0, name
     with open(out / "sweep.csv") as fh:
         reader = csv.DictReader(fh)
         rows = list(reader)
     assert tuple(reader.fieldnames) == ROW_FIELDS
     assert len(rows) == 8 and {r["model"] for r in rows} == {"xec", "tea"}
-    profiles = np.load(out / "profiles.npz")
-    assert len(profiles.files) == 8 and profiles[profiles.files[0]].shape[1] == 2
+    profiles = xec_nlp.load_profiles(out)
+    assert len(profiles) == 8 and all(p.shape == (51, 2) for p in profiles.values())
 
 
 def test_interrupted_sweep_resumes_without_resolving(tmp_path, monkeypatch):
     out = tmp_path / "out"
     args = ["--nk", "5", "--kmin", "0.5", "--kmax", "20", "--n", "50", "--model", "xec",
             "--out", str(out), "--no-figures"]
-    import xec_nlp.cli as cli
+    import xec_nlp.cli.sweep as cli
     real = cli.continuation
     calls = {"n": 0}
 
-    def interrupted(ks, **kw):
+    def interrupted(values, **kw):
         user = kw["on_solution"]
 
         def stop_after_three(sol):
@@ -111,7 +112,7 @@ def test_interrupted_sweep_resumes_without_resolving(tmp_path, monkeypatch):
             if calls["n"] == 3:
                 raise KeyboardInterrupt
         kw["on_solution"] = stop_after_three
-        return real(ks, **kw)
+        return real(values, **kw)
 
     monkeypatch.setattr(cli, "continuation", interrupted)
     with pytest.raises(KeyboardInterrupt):
@@ -133,7 +134,12 @@ def test_interrupted_sweep_resumes_without_resolving(tmp_path, monkeypatch):
     assert len(rows) == 5
     done_first = {float(r["k"]) for r in first}
     assert not any(any(math.isclose(k, d) for d in done_first) for k in solved)
-    assert len(np.load(out / "profiles.npz").files) == 5
+    profiles = xec_nlp.load_profiles(out)
+    assert len(profiles) == 5
+    index = read_index(out)
+    for key, k in zip(index["key"], index["k"]):   # each stored profile is its row's solution
+        row = next(r for r in rows if float(r["k"]) == k)
+        assert profiles[key][-1, 1] == pytest.approx(float(row["h"]), rel=1e-12)
 
 
 def test_bad_arguments_are_refused(capsys):

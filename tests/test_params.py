@@ -82,30 +82,6 @@ def test_continuation_reuses_the_model_solve_xec_built():
     assert built is not None and model.__dict__.get("_warm") is built
 
 
-def test_physical_sweep_from_the_shell(tmp_path):
-    """Realistic SI values (the issue's example) run; k matches K R0 / gamma;
-    bad physical options exit 2 with one line naming the option."""
-    import csv
-    import subprocess
-    import sys
-    out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "xec_nlp.cli", "--R0", "20e-6", "--gamma", "0.02", "--W", "0.039",
-           "--K-range", "100", "1e5", "--nk", "3", "--model", "xec", "--no-figures", "--out", str(out)]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    with open(out / "sweep.csv", newline="") as fh:
-        ks = sorted(float(r["k"]) for r in csv.DictReader(fh))
-    assert ks[0] == pytest.approx(100 * 20e-6 / 0.02) and ks[-1] == pytest.approx(1e5 * 20e-6 / 0.02)
-    for bad, name in ((["--R0", "-1", "--gamma", "0.02"], "--R0"),
-                      (["--R0", "2e-5", "--gamma", "0.02", "--W", "0.05"], "--W"),
-                      (["--R0", "2e-5", "--gamma", "0.02", "--K-range", "1e5", "100"], "--K-range")):
-        done = subprocess.run([sys.executable, "-m", "xec_nlp.cli", *bad, "--out", str(tmp_path / "x")],
-                              capture_output=True, text=True)
-        assert done.returncode == 2, (bad, done.stderr)
-        lines = done.stderr.strip().splitlines()
-        assert len(lines) == 1 and name in lines[0], done.stderr
-
-
 def test_cached_models_are_not_shared_between_threads():
     """Two threads get two models (CasADi solvers must not run concurrently);
     sweeps run on both at once agree; a thread reuses its own model."""

@@ -1,0 +1,48 @@
+"""The README's command reference, written from the commands' own parsers.
+
+    python scripts/command_reference.py > reference.md
+
+One table per command (option, arguments, default, meaning with units); the
+README section "Command reference" is this output, and a test checks that every
+option of every command appears in it.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from xec_nlp.cli import fit, solve, sweep
+
+COMMANDS = (("xec-sweep", sweep.parser), ("xec-solve", solve.parser), ("xec-fit", fit._fit_parser))
+
+
+def rows(parser):
+    for action in parser._actions:
+        if isinstance(action, argparse._HelpAction):
+            continue
+        names = ", ".join(f"`{o}`" for o in action.option_strings) or f"`{action.dest}`"
+        if action.nargs == 0:
+            args = ""
+        elif action.choices:
+            args = "{" + ",".join(map(str, action.choices)) + "}"
+        else:
+            meta = action.metavar or action.dest.upper()
+            meta = " ".join(meta) if isinstance(meta, tuple) else meta
+            args = meta + (" ..." if action.nargs in ("+", "*") else "")
+        default = "" if action.default in (None, False, argparse.SUPPRESS) else f"{action.default}"
+        text = (action.help or "").replace("|", "/").replace("%(default)s", default)
+        yield f"| {names} | {args} | {default} | {text} |"
+
+
+def main():
+    for name, make in COMMANDS:
+        parser = make()
+        print(f"#### `{name}`\n\n{parser.description}\n")
+        print("| option | arguments | default | meaning |\n|---|---|---|---|")
+        for line in rows(parser):
+            print(line)
+        print(f"\n{parser.epilog}.\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""What every command shares: one-line errors, exit codes, SI options.
+
+Room: *CLI*.  Nothing here solves anything.  Exit status of every command:
+0 success, 1 a run that failed (a solve or a fit did not converge, a file
+could not be read), 2 bad usage (an option out of its range, a missing file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+EXIT_CODES = ("exit status: 0 success; 1 a run failed (a solve or fit did not converge); "
+              "2 bad usage (the message names the option and its valid range)")
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr and exit status 2."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        kwargs.setdefault("epilog", EXIT_CODES)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def usage_error(prog, err) -> int:
+    """Print a ValueError from option checking as one line; the usage exit status."""
+    print(f"{prog}: {err}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def finite(name, value, *, low=None, high=None, low_open=True, high_open=True, unit=""):
+    """``value`` as a float inside the given range, else a ValueError naming ``name``."""
+    value = float(value)
+    inside = math.isfinite(value)
+    if inside and low is not None:
+        inside = value > low if low_open else value >= low
+    if inside and high is not None:
+        inside = value < high if high_open else value <= high
+    if not inside:
+        lo = "-inf" if low is None else f"{low:g}"
+        hi = "inf" if high is None else f"{high:g}"
+        brackets = ("(" if low_open or low is None else "[") + f"{lo}, {hi}" + (
+            ")" if high_open or high is None else "]")
+        raise ValueError(f"{name} = {value:g}{unit} is outside its valid range {brackets}{unit}")
+    return value
+
+
+def add_physical_options(parser, many: bool):
+    """``--R0 --gamma --W --K --E --nu --B`` (SI).  ``many``: lists of W, K, E, B."""
+    nargs = "+" if many else None
+    g = parser.add_argument_group(
+        "physical units (SI; instead of the dimensionless k, w, b; need --R0 and --gamma)")
+    g.add_argument("--R0", type=float, metavar="M", help="undeformed sphere radius [m]")
+    g.add_argument("--gamma", type=float, metavar="N_PER_M", help="surface tension [N/m]")
+    g.add_argument("--W", type=float, nargs=nargs, metavar="N_PER_M",
+                   help="work of adhesion [N/m], 0 < W < 2 gamma (sets w = W / gamma)")
+    g.add_argument("--K", type=float, nargs=nargs, metavar="PA",
+                   help="rigidity K = 4E / (3 (1 - nu^2)) [Pa] (sets k = K R0 / gamma)")
+    g.add_argument("--E", type=float, nargs=nargs, metavar="PA",
+                   help="Young's modulus [Pa], with --nu (sets K)")
+    g.add_argument("--B", type=float, nargs=nargs, metavar="PA",
+                   help="bulk modulus of the gel network [Pa] (sets b = B R0 / gamma)")
+    return g
+
+
+def physical_scale(args):
+    """``(R0, gamma)`` from the SI options, or ``None`` when none is given."""
+    si = [args.W, args.K, args.E, args.B] + [getattr(args, name, None)
+                                              for name in ("K_range", "E_range")]
+    if args.R0 is None and args.gamma is None:
+        if any(v is not None for v in si):
+            raise ValueError("SI options (--W --K --E --B ...) need --R0 [m] and --gamma [N/m]")
+        return None
+    if args.R0 is None or args.gamma is None:
+        raise ValueError("physical units need both --R0 [m] and --gamma [N/m]")
+    R0 = finite("--R0", args.R0, low=0, unit=" m")
+    gamma = finite("--gamma", args.gamma, low=0, unit=" N/m")
+    return R0, gamma
+
+
+def rigidity_from_young(E, nu, name="--E"):
+    """``K = 4 E / (3 (1 - nu^2))`` [Pa]."""
+    if nu is None:
+        raise ValueError(f"{name} needs --nu (K = 4E / (3 (1 - nu^2)))")
+    E = finite(name, E, low=0, unit=" Pa")
+    return 4.0 * E / (3.0 * (1.0 - nu**2))
+
+
+def as_list(value):
+    return None if value is None else (list(value) if isinstance(value, (list, tuple)) else [value])

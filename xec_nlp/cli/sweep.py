@@ -1,0 +1,431 @@
+"""``xec-sweep``: continuation sweeps of the models in any parameter.  Room: *CLI*.
+
+Parses and checks the options (:func:`plan`), walks each row of the sweep by
+:func:`xec_nlp.continuation` (:func:`run_sweep`), appends every point to
+``sweep.csv`` and the profile store as it is solved, and draws the figures
+from what was written (:func:`make_figures`).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..continuation import VARIABLES, continuation, point_params
+from ..params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..progress import progress
+from ..solution import ROW_FIELDS, SI_FIELDS
+from ..solver import TEAModel, XECModel
+from ..store import ProfileStore
+from .common import (EXIT_FAILED, EXIT_OK, Parser, add_physical_options, finite, physical_scale,
+                     rigidity_from_young, usage_error)
+
+PROG = "xec-sweep"
+DESCRIPTION = (
+    "Continuation sweeps of the XEC and TEA models in k, w, s or b, warm-started point to point. "
+    "Dimensionless by default (lengths in R0, energies in gamma R0^2, k = K R0/gamma, "
+    "w = W/gamma, b = B R0/gamma, s = 1), or SI with --R0 and --gamma. Without options: the "
+    "paper's sweep, 40 values of k log-spaced over 0.1-200 at w = 1.95, s = 1, b = 3k, both "
+    "models. Writes to --out: sweep.csv (one row per point, appended as each is solved; SI "
+    "columns with their units in the names when --R0 and --gamma are given), profiles.f8 with "
+    "profiles_index.csv (every profile; read them with xec_nlp.load_profiles), and PNG figures "
+    "against the varied parameter.")
+
+#: (min, max, count) of a parameter's range when it is varied without values
+RANGE_DEFAULTS = {"k": (0.1, 200.0, 40), "w": (1.0, 1.95, 20), "s": (1.0, 2.0, 11),
+                  "b": (0.1, 1000.0, 21)}
+LABELS = {"k": "rigidity k = K R0/gamma", "w": "adhesion w = W/gamma",
+          "s": "surface tension s (gamma = 1)", "b": "bulk modulus b = B R0/gamma"}
+FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
+MORPHOLOGY_KS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200)
+
+
+def parser():
+    p = Parser(prog=PROG, description=DESCRIPTION)
+    p.add_argument("--vary", action="append", choices=tuple(VARIABLES),
+                   help="parameter walked by continuation (default k); give it twice for a 2-D "
+                        "grid (--vary k --vary w): rows along the first, one per value of the "
+                        "second")
+    for name, (lo, hi, count) in RANGE_DEFAULTS.items():
+        scale = "log" if VARIABLES[name] else "linear"
+        g = p.add_argument_group(f"{name}: {LABELS[name]}")
+        fixed = FIXED_DEFAULTS.get(name)
+        g.add_argument(f"--{name}", type=float, nargs="+", metavar=name.upper(),
+                       help="values (a list); " + (f"default {fixed:g} when not varied"
+                                                    if fixed is not None else
+                                                    "b = b/k * k when not given" if name == "b"
+                                                    else "needed when k is not varied"))
+        g.add_argument(f"--{name}min", type=float, help=f"range start when varied (default {lo:g})")
+        g.add_argument(f"--{name}max", type=float, help=f"range end when varied (default {hi:g})")
+        g.add_argument(f"--n{name}", type=int, help=f"range count, {scale}-spaced (default {count})")
+    g = p.add_argument_group("bulk modulus as a multiple of k (when b is not given)")
+    g.add_argument("--b-over-k", type=float, help=f"b / k (default {DEFAULT_B_OVER_K:g}, the paper's)")
+    g.add_argument("--nu", type=float, help="Poisson ratio: b/k = (1 - nu^2) / (4 (1 - 2 nu)), "
+                                             "-1 < nu < 0.5 (also converts --E)")
+    phys = add_physical_options(p, many=True)
+    phys.add_argument("--K-range", type=float, nargs=2, metavar=("KMIN", "KMAX"),
+                      help="rigidity range [Pa], --nk values log-spaced (sets k)")
+    phys.add_argument("--E-range", type=float, nargs=2, metavar=("EMIN", "EMAX"),
+                      help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
+    g = p.add_argument_group("run")
+    g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
+    g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
+                   help="xec: gel cap with a fluid foot; tea: the cap alone (no foot); both")
+    g.add_argument("--out", default="sweep_out", help="output folder")
+    g.add_argument("--resume", action="store_true", help="keep --out and skip points already "
+                                                         "in its sweep.csv")
+    g.add_argument("--no-figures", action="store_true", help="write no PNG")
+    g.add_argument("--quiet", action="store_true", help="no line per point on stderr")
+    return p
+
+
+@dataclass
+class Plan:
+    """A checked sweep: the walk axis, every parameter's values (dimensionless), the rest."""
+
+    along: str
+    values: dict                 # name -> list of float (b may be None: b = b_over_k k)
+    b_over_k: float
+    scale: tuple | None          # (R0 [m], gamma [N/m]) for the SI columns
+    models: tuple
+    n: int
+    notes: list = field(default_factory=list)
+
+    @property
+    def across(self) -> list:
+        """Parameters with several values besides ``along``: the rows of the grid."""
+        return [name for name in VARIABLES if name != self.along and self.values[name] is not None
+                and len(self.values[name]) > 1]
+
+    def rows(self):
+        """Fixed values of each row, ``{name: value}`` (``b`` may be None)."""
+        names = self.across
+        for combo in itertools.product(*(self.values[name] for name in names)):
+            fixed = {name: (vals[0] if vals is not None else None) for name, vals in self.values.items()}
+            fixed.update(zip(names, combo))
+            yield fixed
+
+    def point(self, model, fixed, value) -> Params:
+        p = point_params(self.along, value, **fixed, b_over_k=self.b_over_k)
+        return Params(p.k, p.w, p.s, math.inf) if model == "tea" else p
+
+    def count(self) -> int:
+        return len(self.models) * len(self.values[self.along]) * len(list(self.rows()))
+
+
+def _spaced(name, lo, hi, count):
+    lo = finite(f"--{name}min", lo, low=0 if VARIABLES[name] else None)
+    hi = finite(f"--{name}max", hi, low=lo)
+    if count < 1:
+        raise ValueError(f"--n{name} = {count} must be >= 1")
+    return list(np.geomspace(lo, hi, count) if VARIABLES[name] else np.linspace(lo, hi, count))
+
+
+def _values(args, name, varied, physical):
+    """The values of one parameter from its list, its range or its SI options."""
+    listed = getattr(args, name)
+    lo, hi, count = (getattr(args, f"{name}min"), getattr(args, f"{name}max"),
+                     getattr(args, f"n{name}"))
+    ranged = any(v is not None for v in (lo, hi, count))
+    given = [f"--{name}"] if listed is not None else []
+    given += [f"--{name}min/--{name}max/--n{name}"] if ranged and name not in physical else []
+    given += list(physical.get(name, {}))
+    if len(given) > 1:
+        raise ValueError(f"{' and '.join(given)} both set {name}: give one")
+    if name in physical:
+        (option, values), = physical[name].items()
+        return values
+    if listed is not None:
+        return [float(v) for v in listed]
+    if ranged or varied:
+        d_lo, d_hi, d_count = RANGE_DEFAULTS[name]
+        return _spaced(name, d_lo if lo is None else lo, d_hi if hi is None else hi,
+                       d_count if count is None else count)
+    if name in FIXED_DEFAULTS:
+        return [FIXED_DEFAULTS[name]]
+    if name == "k":
+        raise ValueError("k is not varied: give its value(s) by --k (or --K [Pa] with --R0 --gamma)")
+    return None
+
+
+def _physical_values(args, scale):
+    """Dimensionless values of k, w, b from the SI options: ``{name: {option: values}}``."""
+    out = {}
+    if scale is None:
+        return out
+    R0, gamma = scale
+    nk = args.nk if args.nk is not None else RANGE_DEFAULTS["k"][2]
+    sources = {"k": [], "w": [], "b": []}
+    if args.K is not None:
+        sources["k"].append(("--K", [finite("--K", K, low=0, unit=" Pa") for K in args.K]))
+    if args.K_range is not None:
+        lo, hi = (finite("--K-range", K, low=0, unit=" Pa") for K in args.K_range)
+        sources["k"].append(("--K-range", _spaced("k", lo, hi, nk) if lo < hi else
+                             _raise(f"--K-range {lo:g} {hi:g}: need KMIN < KMAX [Pa]")))
+    if args.E is not None:
+        sources["k"].append(("--E", [rigidity_from_young(E, args.nu) for E in args.E]))
+    if args.E_range is not None:
+        lo, hi = (rigidity_from_young(E, args.nu, "--E-range") for E in args.E_range)
+        sources["k"].append(("--E-range", _spaced("k", lo, hi, nk) if lo < hi else
+                             _raise("--E-range: need EMIN < EMAX [Pa]")))
+    if args.W is not None:
+        sources["w"].append(("--W", [finite("--W", W, low=0, high=2 * gamma, unit=" N/m") / gamma
+                                     for W in args.W]))
+    if args.B is not None:
+        sources["b"].append(("--B", [finite("--B", B, low=0, low_open=False, unit=" Pa")
+                                     for B in args.B]))
+    to_dimless = {"k": R0 / gamma, "w": 1.0, "b": R0 / gamma}
+    for name, found in sources.items():
+        if len(found) > 1:
+            raise ValueError(f"{' and '.join(o for o, _ in found)} both set {name}: give one")
+        if found:
+            option, values = found[0]
+            scale_by = 1.0 if option == "--W" else to_dimless[name]
+            out[name] = {option: [v * scale_by for v in values]}
+    return out
+
+
+def _raise(message):
+    raise ValueError(message)
+
+
+def plan(args) -> Plan:
+    """Check the parsed options and turn them into a :class:`Plan`; a ValueError names the
+    option and its valid range."""
+    vary = args.vary or ["k"]
+    if len(vary) > 2 or len(set(vary)) != len(vary):
+        raise ValueError(f"--vary given as {' '.join(vary)}: give one parameter, or two different "
+                         "ones for a grid")
+    scale = physical_scale(args)
+    physical = _physical_values(args, scale)
+    values = {name: _values(args, name, name in vary, physical) for name in VARIABLES}
+    if values["b"] is not None and (args.b_over_k is not None or args.nu is not None):
+        raise ValueError("b is given (--b/--B): drop --b-over-k and --nu, which set b = (b/k) k")
+    if args.nu is not None:
+        b_over_k = b_over_k_from_poisson(args.nu)
+    elif args.b_over_k is not None:
+        b_over_k = finite("--b-over-k", args.b_over_k, low=0, low_open=False)
+    else:
+        b_over_k = DEFAULT_B_OVER_K
+    for name, vals in values.items():
+        for v in vals or ():
+            if name == "w":
+                finite("--w", v, low=0)
+            elif name == "b":
+                if not (v >= 0):
+                    raise ValueError(f"--b = {v:g} must be >= 0 (inf allowed: no foot)")
+            else:
+                finite(f"--{name}", v, low=0)
+        if vals is not None and len(set(vals)) != len(vals):
+            raise ValueError(f"the values of {name} repeat")
+    if args.n < 8:
+        raise ValueError(f"--n = {args.n} must be an integer >= 8 (XEC profile segments)")
+    models = ("xec", "tea") if args.model == "both" else (args.model,)
+    notes = []
+    if values["b"] is not None and len(values["b"]) > 1 and "tea" in models:
+        if args.model == "tea":
+            raise ValueError("the TEA model has no bulk modulus: vary k, w or s with --model tea")
+        models = ("xec",)
+        notes.append("b has several values: TEA (no bulk modulus) left out")
+    out = Plan(along=vary[0], values=values, b_over_k=b_over_k, scale=scale, models=models,
+               n=args.n, notes=notes)
+    for model in out.models:       # every point's parameters checked before anything runs
+        for fixed in out.rows():
+            for v in values[out.along]:
+                out.point(model, fixed, v)
+    return out
+
+
+def point_key(model, params) -> tuple:
+    """Identity of a point in ``sweep.csv`` (what ``--resume`` skips)."""
+    return (model,) + tuple(float(f"{getattr(params, name):.12g}") for name in VARIABLES)
+
+
+def _done_keys(path, fields):
+    if not os.path.exists(path):
+        return set()
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        if tuple(reader.fieldnames or ()) != fields:
+            raise ValueError(f"--resume: {path} has other columns than this sweep writes "
+                             "(SI columns come with --R0 --gamma): use another --out")
+        return {point_key(r["model"], Params(float(r["k"]), float(r["w"]), float(r["s"]),
+                                             float(r["b"]))) for r in reader}
+
+
+class _Writer:
+    """Appends one CSV row and one profile per solved point, flushed at once."""
+
+    def __init__(self, out, fields, scale, resume, bar, quiet):
+        self.csv_path = os.path.join(out, "sweep.csv")
+        self.fields, self.scale, self.bar, self.quiet = fields, scale, bar, quiet
+        new = not os.path.exists(self.csv_path)
+        self.fh = open(self.csv_path, "a", newline="")
+        self.writer = csv.DictWriter(self.fh, fieldnames=fields)
+        if new:
+            self.writer.writeheader()
+            self.fh.flush()
+        self.store = ProfileStore(out, resume=resume)
+        self.failed = 0
+
+    def __call__(self, sol):
+        p = sol.params
+        # the profile first: the CSV row is the record that the point is done (--resume)
+        self.store.append(sol.model, p.k, p.w, p.s, p.b, sol.profile)
+        row = sol.as_row()
+        if self.scale is not None:
+            row.update(sol.physical_row(*self.scale))
+        self.writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+        self.failed += not sol.success
+        self.bar.update(1)
+        if not self.quiet:
+            self.bar.write(f"[{sol.model}] k={p.k:<9.4g} w={p.w:<6.4g} s={p.s:g} b={p.b:<9.4g} "
+                           f"U={sol.energy:+.8f} it={sol.iterations:<3d} "
+                           f"{1e3 * sol.wall_time:7.1f} ms {'ok' if sol.success else sol.status}")
+
+    def close(self):
+        self.fh.close()
+        self.store.close()
+
+
+def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False) -> dict:
+    """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...}``."""
+    os.makedirs(out, exist_ok=True)
+    fields = ROW_FIELDS + (SI_FIELDS if pl.scale is not None else ())
+    csv_path = os.path.join(out, "sweep.csv")
+    if not resume and os.path.exists(csv_path):
+        os.remove(csv_path)
+    done = _done_keys(csv_path, fields)
+    solvers = {"xec": XECModel(n=pl.n), "tea": TEAModel(n_profile=pl.n)}
+    timing = {}
+    todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
+                     for f in pl.rows() for v in pl.values[pl.along])
+    with progress(total=todo_total, desc="sweep", unit="pt") as bar:
+        writer = _Writer(out, fields, pl.scale, resume, bar, quiet)
+        try:
+            for model in pl.models:
+                for fixed in pl.rows():
+                    todo = [v for v in pl.values[pl.along]
+                            if point_key(model, pl.point(model, fixed, v)) not in done]
+                    if not todo:
+                        continue
+                    kwargs = {name: v for name, v in fixed.items() if name != pl.along}
+                    t0 = time.perf_counter()
+                    sweep = continuation(todo, vary=pl.along, b_over_k=pl.b_over_k, model=model,
+                                         solver=solvers[model], on_solution=writer, **kwargs)
+                    label = " ".join(f"{name}={v:g}" for name, v in kwargs.items()
+                                     if name in pl.across)
+                    timing[(model, label)] = time.perf_counter() - t0
+                    for line in sweep.log:
+                        bar.write(f"[{model}] {line}")
+        finally:
+            writer.close()
+    if figures:
+        make_figures(out, pl, solvers["xec"])
+    return {"timing": timing, "failed": writer.failed}
+
+
+def _read_table(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    text = {"model", "status", "success"}
+    keys = rows[0].keys() if rows else ROW_FIELDS
+    return {key: np.array([r[key] if key in text else float(r[key]) for r in rows]) for key in keys}
+
+
+def _main_row(pl: Plan) -> dict:
+    """The row the single-row figures show: w = 1.95 if swept, else the middle one."""
+    rows = list(pl.rows())
+    for fixed in rows:
+        if fixed.get("w") == 1.95:
+            return fixed
+    return rows[len(rows) // 2]
+
+
+def make_figures(out, pl: Plan, xec_model):
+    """``energy_terms.png``, ``cap_geometry.png`` and ``morphologies.png`` against the varied
+    parameter (for the main row), plus ``grid.png`` when the sweep has several rows."""
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
+    import matplotlib.pyplot as plt
+
+    from .. import plotting
+
+    table = _read_table(os.path.join(out, "sweep.csv"))
+    if table["k"].size == 0:
+        return
+    main = _main_row(pl)
+    title = ", ".join(f"{n} = {v:g}" for n, v in main.items() if n != pl.along and v is not None)
+    if main.get("b") is None and pl.along != "b":
+        title += f", b/k = {pl.b_over_k:g}"
+
+    def pick(model):
+        mask = table["model"] == model
+        for name in pl.across:
+            mask &= np.isclose(table[name], main[name], rtol=1e-12)
+        return {key: col[mask] for key, col in table.items()} if mask.any() else None
+
+    xec_t, tea_t = pick("xec"), pick("tea")
+    for name, func in (("energy_terms.png", plotting.plot_energy_terms),
+                       ("cap_geometry.png", plotting.plot_cap_geometry)):
+        ax = func(xec_t if xec_t is not None else tea_t, tea_t if xec_t is not None else None,
+                  x=pl.along)
+        ax.set_title(title)
+        ax.figure.tight_layout()
+        ax.figure.savefig(os.path.join(out, name), dpi=120)
+        plt.close(ax.figure)
+    if "xec" in pl.models:
+        vals = np.array(pl.values[pl.along])
+        picks = [v for v in MORPHOLOGY_KS if vals.min() <= v <= vals.max()] if pl.along == "k" else []
+        if len(picks) < 3:
+            picks = list(np.unique(vals[np.linspace(0, len(vals) - 1, min(11, len(vals))).astype(int)]))
+        kwargs = {name: v for name, v in main.items() if name != pl.along}
+        morph = continuation(picks, vary=pl.along, b_over_k=pl.b_over_k, solver=xec_model, **kwargs)
+        ax = plotting.plot_morphologies(list(morph), label_by=pl.along)
+        ax.figure.tight_layout()
+        ax.figure.savefig(os.path.join(out, "morphologies.png"), dpi=120)
+        plt.close(ax.figure)
+    if pl.across:
+        fig = plotting.plot_grid(table, along=pl.along, across=pl.across[0])
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, "grid.png"), dpi=120)
+        plt.close(fig)
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        pl = plan(args)
+        if args.resume and os.path.exists(os.path.join(args.out, "sweep.csv")):
+            _done_keys(os.path.join(args.out, "sweep.csv"),
+                       ROW_FIELDS + (SI_FIELDS if pl.scale is not None else ()))
+    except ValueError as err:
+        return usage_error(PROG, err)
+    for note in pl.notes:
+        print(f"{PROG}: note: {note}", file=sys.stderr)
+    t0 = time.perf_counter()
+    result = run_sweep(pl, args.out, resume=args.resume, figures=not args.no_figures,
+                       quiet=args.quiet)
+    total = time.perf_counter() - t0
+    for (model, label), seconds in result["timing"].items():
+        print(f"{model}{' ' + label if label else ''}: {seconds:.2f} s", file=sys.stderr)
+    wrote = "sweep.csv, profiles.f8 + profiles_index.csv" + ("" if args.no_figures else " and figures")
+    print(f"wrote {wrote} to {args.out} in {total:.1f} s", file=sys.stderr)
+    if result["failed"]:
+        print(f"{PROG}: {result['failed']} points did not converge (their status is in "
+              "sweep.csv)", file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
