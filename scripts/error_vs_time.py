@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 import xec_nlp
+from xec_nlp.progress import progress
 from xec_nlp.reference import solve_reference
 
 NS = [25, 50, 100, 200, 400, 800, 1600]
@@ -58,12 +59,13 @@ def main(argv=None):
                   "err_h", "err_R", "err_contact_radius"]
         writer = csv.DictWriter(fh, fieldnames=fields)
         writer.writeheader()
-        for method, opts, grading in methods:
-            for n in args.ns:
-                if method == "quasi-Newton" and n > args.qn_max:
-                    continue
+        runs = [(method, opts, grading, n) for method, opts, grading in methods for n in args.ns
+                if not (method == "quasi-Newton" and n > args.qn_max)]
+        with progress(total=len(runs) * len(args.ks), desc="error vs time") as bar:
+            for method, opts, grading, n in runs:
                 model = xec_nlp.XECModel(n=n, grading=grading, **opts)
                 for k in args.ks:
+                    bar.update(1)
                     ref = refs[k]
                     neighbour = model.solve(1.1 * k, 1.95, raise_on_failure=False)
                     for start in ("cold", "warm"):
@@ -80,8 +82,8 @@ def main(argv=None):
                         writer.writerow({f: row[f] for f in fields})
                         fh.flush()
                         rows.append(row)
-                        print(f"{method:12s} {start} k={k:<5g} n={n:<5d} {1e3 * t:8.1f} ms "
-                              f"it={sol.iterations:<4d} rel err U {row['rel_err_U']:.1e}", flush=True)
+                        bar.write(f"{method:12s} {start} k={k:<5g} n={n:<5d} {1e3 * t:8.1f} ms "
+                                  f"it={sol.iterations:<4d} rel err U {row['rel_err_U']:.1e}")
     report(rows, refs, args)
 
 

@@ -14,12 +14,12 @@ import argparse
 import csv
 import math
 import os
-import sys
 import time
 
 import numpy as np
 
 import xec_nlp
+from xec_nlp.progress import progress
 from xec_nlp.landscape import kkt_residuals
 
 KS = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
@@ -62,19 +62,22 @@ def main(argv=None):
         writer = csv.DictWriter(fh, fieldnames=FIELDS)
         writer.writeheader()
         teas = {(k, w): xec_nlp.solve_tea(k, w) for k in args.ks for w in args.ws}
-        for n in args.ns:
-            model = xec_nlp.XECModel(n=n, grading=args.grading, coarse_n=args.coarse_n)
-            for k in args.ks:
-                for w in args.ws:
-                    for bk in args.bk:
-                        row = {"n": n, "k": k, "w": w, "b_over_k": bk,
-                               **run_case(model, k, w, bk, teas[(k, w)])}
-                        writer.writerow({f: row.get(f, "") for f in FIELDS})
-                        fh.flush()
-                        rows.append(row)
-            done = [r for r in rows if r["n"] == n]
-            print(f"n={n}: {sum(r['success'] for r in done)}/{len(done)} succeeded "
-                  f"({time.perf_counter() - t_start:.0f} s so far)", file=sys.stderr, flush=True)
+        total = len(args.ns) * len(args.ks) * len(args.ws) * len(args.bk)
+        with progress(total=total, desc="stability cases") as bar:
+            for n in args.ns:
+                model = xec_nlp.XECModel(n=n, grading=args.grading, coarse_n=args.coarse_n)
+                for k in args.ks:
+                    for w in args.ws:
+                        for bk in args.bk:
+                            row = {"n": n, "k": k, "w": w, "b_over_k": bk,
+                                   **run_case(model, k, w, bk, teas[(k, w)])}
+                            writer.writerow({f: row.get(f, "") for f in FIELDS})
+                            fh.flush()
+                            rows.append(row)
+                            bar.update(1)
+                done = [r for r in rows if r["n"] == n]
+                bar.write(f"n={n}: {sum(r['success'] for r in done)}/{len(done)} succeeded "
+                          f"({time.perf_counter() - t_start:.0f} s so far)")
     report(rows, args)
 
 

@@ -204,3 +204,23 @@ def test_profile_store_round_trip_and_interrupted_tail(tmp_path):
         load_profiles(tmp_path)
     with pytest.raises(ValueError, match="shape"):
         ProfileStore(tmp_path / "new").append("xec", 1, 1, 1, 1, np.zeros(4))
+
+
+def test_readme_command_reference_lists_every_option():
+    """The README's reference is generated from the parsers; it must not drift from them."""
+    import argparse
+    import pathlib
+
+    from xec_nlp.cli import fit, solve, sweep
+    readme = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
+    start = readme.index("<!-- command-reference -->")
+    section = readme[start:readme.index("<!-- /command-reference -->")]
+    for name, make in (("xec-sweep", sweep.parser), ("xec-solve", solve.parser),
+                       ("xec-fit", fit._fit_parser)):
+        part = section[section.index(f"#### `{name}`"):]
+        part = part[:part.find("#### `", 5) if "#### `" in part[5:] else len(part)]
+        for action in make()._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            for option in action.option_strings:
+                assert f"`{option}`" in part, (name, option)

@@ -131,7 +131,7 @@ def table(sol, scale) -> str:
     lines = [f"{sol.model.upper()} equilibrium, k = {p.k:.6g}, w = {p.w:.6g}, s = {p.s:g}, "
              f"b = {p.b:.6g}, n = {sol.n}: {sol.status}, {sol.iterations} iterations, "
              f"{1e3 * sol.wall_time:.1f} ms", ""]
-    head = f"| quantity | value | unit |" + (" SI | unit |" if si else "")
+    head = "| quantity | value | unit |" + (" SI | unit |" if si else "")
     lines += [head, "|" + "---|" * (5 if si else 3)]
     for key, label, unit, si_key, si_unit in QUANTITIES:
         line = f"| {label} | {row[key]:.8g} | {unit} |"

@@ -140,8 +140,7 @@ def _values(args, name, varied, physical):
     if len(given) > 1:
         raise ValueError(f"{' and '.join(given)} both set {name}: give one")
     if name in physical:
-        (option, values), = physical[name].items()
-        return values
+        return next(iter(physical[name].values()))
     if listed is not None:
         return [float(v) for v in listed]
     if ranged or varied:
