@@ -1,6 +1,7 @@
 """The README's command reference, written from the commands' own parsers.
 
-    python scripts/command_reference.py > reference.md
+    python scripts/command_reference.py               # print it
+    python scripts/command_reference.py --write README.md   # replace the README's section
 
 One table per command (option, arguments, default, meaning with units); the
 README section "Command reference" is this output, and a test checks that every
@@ -34,14 +35,34 @@ def rows(parser):
         yield f"| {names} | {args} | {default} | {text} |"
 
 
-def main():
+START, END = "<!-- command-reference -->", "<!-- /command-reference -->"
+
+
+def reference() -> str:
+    out = []
     for name, make in COMMANDS:
         parser = make()
-        print(f"#### `{name}`\n\n{parser.description}\n")
-        print("| option | arguments | default | meaning |\n|---|---|---|---|")
-        for line in rows(parser):
-            print(line)
-        print(f"\n{parser.epilog}.\n")
+        out.append(f"#### `{name}`\n\n{parser.description}\n")
+        out.append("| option | arguments | default | meaning |\n|---|---|---|---|")
+        out.extend(rows(parser))
+        out.append(f"\n{parser.epilog}.\n")
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description="The README's command reference.")
+    ap.add_argument("--write", metavar="README", help="replace the section between "
+                                                      f"{START} and {END} of this file")
+    args = ap.parse_args()
+    if not args.write:
+        print(reference())
+        return
+    with open(args.write) as fh:
+        text = fh.read()
+    head, rest = text.split(START, 1)
+    tail = rest.split(END, 1)[1]
+    with open(args.write, "w") as fh:
+        fh.write(f"{head}{START}\n{reference()}{END}{tail}")
 
 
 if __name__ == "__main__":

@@ -48,8 +48,12 @@ def tea_radius(h):
 
 
 def macro_contact_angle(h, R):
-    """Angle [rad] at which the cap's sphere meets the substrate (pi for a tangent sphere)."""
-    return float(np.arccos(np.clip((R - h) / R, -1.0, 1.0)))
+    """Angle [rad] at which the cap's sphere meets the substrate (pi for a tangent sphere).
+
+    ``atan2(a, R - h)`` with ``a^2 = 2 R h - h^2``: the same as ``acos((R - h) / R)``
+    but well conditioned near 0 and pi, where acos amplifies rounding in ``h``.
+    """
+    return float(math.atan2(math.sqrt(max(2.0 * R * h - h * h, 0.0)), R - h))
 
 
 def cap_profile(h, R, n):

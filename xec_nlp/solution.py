@@ -62,7 +62,9 @@ class Solution:
         the free surface at the contact line (Young's angle when a foot forms).
     success, status, iterations, wall_time
         Solver outcome: IPOPT's return status, its iteration count (all
-        stages of the solve) and the wall time [s] of the whole solve.
+        stages of the solve) and the wall time [s] of the whole solve.  A TEA
+        solve on the volume manifold (:mod:`xec_nlp.tea`, the default) reports
+        ``"Solve_Succeeded"`` and its Newton iterations.
     x, lam_g, lam_x : numpy.ndarray
         Primal vector and multipliers, reused as a warm start.
     """

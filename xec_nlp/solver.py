@@ -25,7 +25,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from . import geometry, problems
+from . import geometry, problems, tea
 from .geometry import SPHERE_VOLUME
 from .params import Params
 from .solution import Solution, SolverError
@@ -142,26 +142,29 @@ def _finish(sol: Solution, raise_on_failure: bool) -> Solution:
     return sol
 
 
-def _tea_energy_on_manifold(h, k, w, s):
-    """TEA energy with ``R`` eliminated by the volume constraint (NumPy)."""
-    R = geometry.tea_radius(h)
-    a_sq = np.maximum(geometry.cap_contact_radius_sq(h, R), 0.0)
-    return k / 15.0 * a_sq**2.5 + s * np.pi * (2 * R * h + a_sq - 4.0) - w * np.pi * a_sq
+_tea_energy_on_manifold = tea.energy_on_manifold
 
 
 class TEAModel:
-    """The TEA model (spherical cap of fixed volume), solved by IPOPT.
+    """The TEA model (spherical cap of fixed volume).
 
     Parameters
     ----------
     n_profile : int
         Points (minus one) of the cap outline reported in ``Solution.profile``.
+    method : {"manifold", "ipopt"}
+        ``"manifold"`` (default): the closed-form root of :mod:`xec_nlp.tea`
+        (microseconds); ``"ipopt"``: the three-variable NLP.  A solve with
+        ``fix`` (a constrained landscape query) always takes the NLP.
     **options
         IPOPT options overriding :data:`COLD_OPTIONS`.
     """
 
-    def __init__(self, n_profile: int = 200, **options):
-        self.n = int(n_profile)
+    def __init__(self, n_profile: int = 200, method: str = "manifold", **options):
+        self.n = _whole("n_profile", n_profile, 1)
+        if method not in ("manifold", "ipopt"):
+            raise ValueError(f"method = {method!r} must be 'manifold' or 'ipopt'")
+        self.method = method
         self.options = options
 
     @functools.cached_property
@@ -174,6 +177,8 @@ class TEAModel:
         ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed.
         """
         params = Params(k=k, w=w, s=s, b=math.inf)
+        if fix is None and self.method == "manifold":
+            return tea.solve_manifold(params, self.n, time.perf_counter(), time.perf_counter)
         compiled = self.compiled  # build (once) outside the timed region
         t0 = time.perf_counter()
         # global start: the best of a grid of h on the volume manifold
@@ -290,7 +295,8 @@ class XECModel:
         tea = self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
         cold = self._cold
         res = cold.run(problems.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p, fixed=fix)
-        iterations = tea.iterations + res["iterations"]
+        # IPOPT iterations of every stage (the closed-form TEA start spends none)
+        iterations = res["iterations"] + (tea.iterations if self.tea.method == "ipopt" else 0)
         if self.coarse_n == self.n or not res["success"]:
             if self.coarse_n == self.n:
                 return res, iterations

@@ -1,0 +1,104 @@
+"""The TEA model solved on its volume manifold, without an NLP solver.
+
+Room: *solver* (a closed-form method for the one scene that needs no IPOPT).
+
+With the volume fixed, ``R(h) = 4 / (3 h^2) + h / 3`` and the squared contact
+radius is ``A(h) = a^2 = 8 / (3 h) - h^2 / 3``, so the TEA energy is a function
+of the cap height alone (units of ``R0`` and ``gamma R0^2``)::
+
+    U(h) = k/15 A^(5/2) + s pi (16 / (3 h) + h^2 / 3 - 4) - w pi A.
+
+Its derivative factors as ``U'(h) = -A'(h) F(h)`` with ``-A' > 0`` and
+
+    F(h) = pi w + pi s q(h) - (k / 6) A^(3/2),   q(h) = (h^3 - 8) / (h^3 + 4).
+
+``q`` increases with ``h`` and ``A`` decreases, so ``F`` is strictly
+increasing: the minimiser is the unique root of ``F`` on ``(0, 2)``.  It lies
+above the Young–Dupré height ``h_YD`` where ``q = -w / s`` (the ``k -> 0``
+limit, ``F(h_YD) <= 0``) and below ``h = 2`` (``F(2) = pi w > 0``), and is found
+by Newton's method safeguarded by bisection on that bracket.  The multipliers
+of the NLP's two constraints follow from its stationarity conditions, so the
+Solution can warm-start or feed the landscape queries like an IPOPT one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import geometry
+from .geometry import SPHERE_AREA, SPHERE_VOLUME
+from .params import Params
+from .solution import Solution
+
+PI = math.pi
+
+
+def _F(h, k, w, s):
+    """``F(h)`` and ``F'(h)`` (see the module docstring)."""
+    h3 = h * h * h
+    A = max(8.0 / (3.0 * h) - h * h / 3.0, 0.0)
+    sqA = math.sqrt(A)
+    minus_dA = 8.0 / (3.0 * h * h) + 2.0 * h / 3.0
+    F = PI * w + PI * s * (h3 - 8.0) / (h3 + 4.0) - k / 6.0 * A * sqA
+    dF = PI * s * 36.0 * h * h / (h3 + 4.0) ** 2 + 0.25 * k * sqA * minus_dA
+    return F, dF
+
+
+def young_dupre_height(w, s=1.0) -> float:
+    """Cap height of the free drop of volume ``4 pi / 3`` at Young's angle (``k -> 0``)."""
+    r = w / s
+    return ((8.0 - 4.0 * r) / (1.0 + r)) ** (1.0 / 3.0)
+
+
+def cap_height(k, w, s=1.0, max_iter=200):
+    """The TEA cap height ``h`` (unique root of ``F``) and the iterations spent."""
+    lo, hi = young_dupre_height(w, s), 2.0
+    h = 0.5 * (lo + hi)
+    for it in range(1, max_iter + 1):
+        F, dF = _F(h, k, w, s)
+        if F > 0.0:
+            hi = h
+        else:
+            lo = h
+        step = F / dF
+        # Newton converges quadratically: once a step is below 1e-13 h the error
+        # is at rounding level (F itself is only known to a few ulps)
+        if abs(step) <= 1e-13 * h or hi - lo <= 4e-16 * hi:
+            return h - step, it
+        new = h - step
+        h = new if lo < new < hi else 0.5 * (lo + hi)   # left the bracket: bisect
+    return h, max_iter
+
+
+def energy_on_manifold(h, k, w, s=1.0):
+    """TEA energy at cap height ``h`` with ``R`` eliminated by the volume (NumPy)."""
+    R = geometry.tea_radius(h)
+    a_sq = np.maximum(geometry.cap_contact_radius_sq(h, R), 0.0)
+    return k / 15.0 * a_sq**2.5 + s * np.pi * (2 * R * h + a_sq - 4.0) - w * np.pi * a_sq
+
+
+def solve_manifold(params: Params, n_profile: int, t0: float, clock) -> Solution:
+    """The TEA Solution at ``params`` (``b`` ignored), as the IPOPT path reports it."""
+    k, w, s = params.k, params.w, params.s
+    h, iterations = cap_height(k, w, s)
+    R = 4.0 / (3.0 * h * h) + h / 3.0
+    a_sq = max(2.0 * R * h - h * h, 0.0)
+    a = math.sqrt(a_sq)
+    terms = {"hertz": k / 15.0 * a_sq * a_sq * a, "bulk": 0.0,
+             "surface": s * (2.0 * PI * R * h + PI * a_sq - SPHERE_AREA),
+             "adhesion": -w * PI * a_sq}
+    # multipliers of g = (cap volume / sphere volume - 1, a^2 - (2 R h - h^2)), from
+    # d/da and d/dR of the Lagrangian f + lam . g
+    lam_cap = -(k / 6.0 * a_sq * a + PI * s - PI * w)
+    lam_volume = 8.0 / (3.0 * h) * (lam_cap - PI * s)
+    macro = math.atan2(a, R - h)      # as geometry.macro_contact_angle
+    energy = terms["hertz"] + terms["surface"] + terms["adhesion"]
+    return Solution(
+        model="tea", params=params, n=n_profile, h=h, R=R, a=a, contact_radius=a,
+        foot_volume=0.0, energy=energy, terms=terms, profile=geometry.cap_profile(h, R, n_profile),
+        laplace_pressure=-lam_volume / SPHERE_VOLUME, contact_angle_macro=macro,
+        contact_angle_micro=macro, success=True, status="Solve_Succeeded",
+        iterations=iterations, wall_time=clock() - t0, x=np.array([h, R, a]),
+        lam_g=np.array([lam_volume, lam_cap]), lam_x=np.zeros(3))
