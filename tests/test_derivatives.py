@@ -80,3 +80,49 @@ def test_curvature_corrected_geometry_is_fourth_order():
                        geometry.profile_volume(prof[:, 0], prof[:, 1]) - geometry.cap_volume(h, R)))
     errors = np.abs(np.array(errors))
     assert np.all(errors[:-1] / errors[1:] > 14)  # ratio 16 for fourth order
+
+
+def _dense(f, *args):
+    return np.array(ca.densify(f(*args)))
+
+
+def test_compiled_and_sx_hessians_agree():
+    """The Lagrangian Hessian assembled from the compiled segment kernels against the
+    whole-profile SX Hessian: at random points near a cap (random multipliers) and at a
+    converged solution with its multipliers, on meshes from the smallest up."""
+    from xec_nlp import kernels, problems
+    if kernels.compiled_kernels() is None:
+        pytest.skip("no working C compiler: only the SX Hessian exists here")
+    rng = np.random.default_rng(3)
+    for n in (8, 9, 40, 200):
+        nlp = problems.xec_problem(n)
+        compiled = nlp.derivatives("compiled")["hess_lag"]
+        sx = nlp.derivatives("sx")["hess_lag"]
+        assert nlp.hessian_path == {"compiled": "compiled", "sx": "sx"}
+        base = problems.xec_guess_from_cap(nlp.layout, 1.1, 1.35)
+        points = [(base + 1e-2 * rng.standard_normal(nlp.layout.nx), [2.0, 1.9, 1.3, 6.0],
+                   rng.uniform(0.5, 2), rng.standard_normal(nlp.layout.ng)) for _ in range(3)]
+        sol = xec_nlp.solve_xec(2.0, 1.9, n=n)
+        points.append((sol.x, [2.0, 1.9, 1.0, 6.0], 1.0, sol.lam_g))
+        for args in points:
+            A, B = _dense(compiled, *args), _dense(sx, *args)
+            assert np.max(np.abs(A - B)) <= 1e-12 * max(1.0, np.max(np.abs(B))), n
+
+
+def test_compiled_hessian_solves_alike_and_falls_back_without_a_compiler(tmp_path, monkeypatch):
+    from xec_nlp import kernels
+    if kernels.compiled_kernels() is None:
+        pytest.skip("no working C compiler")
+    a = xec_nlp.XECModel(n=60, hessian="compiled").solve(3.0, 1.9)
+    b = xec_nlp.XECModel(n=60, hessian="sx").solve(3.0, 1.9)
+    assert a.energy == pytest.approx(b.energy, abs=1e-12) and np.allclose(a.x, b.x, atol=1e-9)
+    # a machine without a compiler: the SX path, said in the log; "compiled" is refused
+    monkeypatch.setattr(kernels, "_LOADED", {})
+    monkeypatch.setenv("XEC_NLP_CACHE", str(tmp_path))
+    monkeypatch.setenv("XEC_NLP_CC", str(tmp_path / "no-such-cc"))
+    model = xec_nlp.XECModel(n=30)
+    assert model.solve(3.0, 1.9).success and model.hessian_path == "sx"
+    with pytest.raises(RuntimeError, match="compiled"):
+        xec_nlp.XECModel(n=30, hessian="compiled").solve(3.0, 1.9)
+    with pytest.raises(ValueError, match="hessian"):
+        xec_nlp.XECModel(n=30, hessian="fast")

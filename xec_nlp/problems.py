@@ -162,38 +162,62 @@ class NLP:
     ubg: np.ndarray
     param_names: tuple
     terms: ca.Function
+    #: ``(f_rest, g_rest)``: ``f`` and ``g`` without the profile sums (area in ``f``,
+    #: volume in ``g``), whose Hessian :mod:`~xec_nlp.kernels` assembles (XEC only)
+    hessian_split: tuple | None = None
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
-        if name in ("layout", "_derivatives"):
+        if name in ("layout", "_derivatives", "hessian_split"):
             raise AttributeError(name)
         return getattr(self.layout, name)
 
-    def derivatives(self) -> dict:
-        """``jac_g`` and ``hess_lag`` as CasADi Functions in ``nlpsol``'s own
-        signature, differentiated block by block (built once, cached).
+    def derivatives(self, hessian: str = "auto") -> dict:
+        """``grad_f``, ``jac_g`` and ``hess_lag`` as CasADi Functions in ``nlpsol``'s own
+        signature, differentiated block by block (built once per ``hessian`` mode).
 
         CasADi's automatic Jacobian of the whole ``g`` colours badly here (a
         dense row, the volume, meets dense columns, ``h`` and ``R``) and costs
         seconds at n = 400 and minutes at n = 1600; block by block each part
         colours well (measured: building a model at n = 1600 went from 32 s to 3 s).
+
+        ``hessian`` (see :func:`kernels.hessian_mode`): ``"compiled"`` takes the
+        profile sums' Hessian from the compiled segment kernels, ``"sx"`` the
+        whole-profile SX graph, ``"auto"`` the first that is available.  The path
+        taken is ``self.hessian_path[mode]``.
         """
-        try:
-            return self._derivatives
-        except AttributeError:
-            pass
+        from . import kernels
+        mode = kernels.hessian_mode(hessian)
+        cache = self.__dict__.setdefault("_derivatives", {})
+        if mode in cache:
+            return cache[mode]
         x, p, g = self.x, self.p, self.g
         blocks = list(self.g_blocks.values())
         jac = ca.vertcat(*[ca.jacobian(g[sl], x) for sl in blocks])
+        jac_g = ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+        grad_f = ca.Function("grad_f", [x, p], [self.f, ca.gradient(self.f, x)], ["x", "p"],
+                             ["f", "grad_f_x"])
+        compiled = (kernels.compiled_kernels()
+                    if mode != "sx" and self.hessian_split is not None else None)
+        if mode == "compiled" and compiled is None:
+            raise RuntimeError("hessian='compiled': the segment kernels could not be compiled "
+                               "(no working C compiler; see the xec_nlp log)")
+        f, g_hess = self.hessian_split if compiled is not None else (self.f, g)
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
-        hess = lam_f * ca.hessian(self.f, x)[0]
+        hess = lam_f * ca.hessian(f, x)[0]
         for sl in blocks:
-            hess = hess + ca.hessian(ca.dot(lam_g[sl], g[sl]), x)[0]
-        self._derivatives = {
-            "jac_g": ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"]),
-            "hess_lag": ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)],
-                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]),
-        }
-        return self._derivatives
+            hess = hess + ca.hessian(ca.dot(lam_g[sl], g_hess[sl]), x)[0]
+        names = (["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)], *names)
+        if compiled is not None:
+            profile = kernels.profile_hessian(self.layout, self.param_names.index("s"),
+                                              self.g_blocks["volume"].start, compiled)
+            X, P = ca.MX.sym("x", x.numel()), ca.MX.sym("p", p.numel())
+            LF, LG = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+            hess_lag = ca.Function("hess_lag", [X, P, LF, LG],
+                                   [hess_lag(X, P, LF, LG) + profile(X, P, LF, LG)], *names)
+        self.__dict__.setdefault("hessian_path", {})[mode] = "compiled" if compiled else "sx"
+        cache[mode] = {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
+        return cache[mode]
 
 
 def _bounds(layout, lower, upper):
@@ -287,11 +311,15 @@ def xec_problem(n: int = 200, grading: float = 0.0) -> NLP:
     x = ca.vertcat(rho_free, z_free, h, R, a, dV)
     p = ca.vertcat(k, w, s, b)
     lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {})
+    # the same without the profile sums (their Hessian comes from kernels.py)
+    f_rest = terms[0] + terms[1] + energy.surface(s, 0.0, rho0_sq) + terms[3]
+    g_rest = ca.vertcat(*[g[name] if name != "volume" else ca.SX(-1.0) for name in XEC_CONSTRAINTS])
     return NLP(
         layout=layout, x=x, p=p, f=terms[0] + terms[1] + terms[2] + terms[3],
         g=ca.vertcat(*[g[name] for name in XEC_CONSTRAINTS]),
         lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
         terms=ca.Function("xec_terms", [x, p], terms, ["x", "p"], list(energy.TERMS)),
+        hessian_split=(f_rest, g_rest),
     )
 
 

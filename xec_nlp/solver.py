@@ -25,7 +25,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from . import geometry, problems, tea
+from . import geometry, kernels, problems, tea
 from .geometry import SPHERE_VOLUME
 from .params import Params
 from .solution import Solution, SolverError
@@ -54,13 +54,19 @@ def _ipopt_options(base: dict, user: dict) -> dict:
 class CompiledNLP:
     """An :class:`~xec_nlp.problems.NLP` with its IPOPT ``nlpsol``, built once."""
 
-    def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str):
+    def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str, hessian: str = "auto"):
         self.nlp = nlp
-        opts = {"print_time": False, "ipopt": ipopt_options}
+        # our own grad_f, and no NLP gradient function (it would only serve lam_p,
+        # which nothing here reads): nlpsol builds 5x faster at n = 3200
+        opts = {"print_time": False, "ipopt": ipopt_options, "no_nlp_grad": True,
+                "calc_lam_p": False}
+        derivatives = nlp.derivatives(hessian)
         if ipopt_options.get("hessian_approximation", "exact") == "exact":
-            opts.update(nlp.derivatives())
+            opts.update(derivatives)
         else:
-            opts["jac_g"] = nlp.derivatives()["jac_g"]
+            opts.update({key: derivatives[key] for key in ("grad_f", "jac_g")})
+        #: ``"compiled"`` (segment kernels, :mod:`xec_nlp.kernels`) or ``"sx"``
+        self.hessian_path = nlp.hessian_path[kernels.hessian_mode(hessian)]
         self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
 
     def run(self, x0, p, lam_g0=None, lam_x0=None, fixed=None) -> dict:
@@ -208,14 +214,23 @@ class XECModel:
         Mesh grading, see :func:`xec_nlp.problems.mesh_fractions` (0: uniform).
     coarse_n : int
         Mesh of the cold first stage (see module docs).
+    hessian : {"auto", "compiled", "sx"}
+        Where the Lagrangian Hessian's profile part comes from: the compiled
+        segment kernels (:mod:`xec_nlp.kernels`; needs a C compiler, once per
+        machine), the whole-profile SX graph, or the first available ("auto";
+        the environment variable ``XEC_NLP_HESSIAN`` overrides it).  Same
+        answers to rounding; the path taken is :attr:`hessian_path`.
     **options
         IPOPT options, applied to every stage.
     """
 
-    def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32, **options):
+    def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32,
+                 hessian: str = "auto", **options):
         problems.mesh_fractions(n, grading)  # validates n and grading early
         if int(coarse_n) < problems.MIN_SEGMENTS:
             raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
+        kernels.hessian_mode(hessian)        # validates it early
+        self.hessian = hessian
         self.n = int(n)
         self.grading = float(grading)
         self.coarse_n = min(int(coarse_n), self.n)
@@ -225,12 +240,13 @@ class XECModel:
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
         nlp = problems.xec_problem(self.n, self.grading)
-        return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options), "xec_warm")
+        return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
+                           "xec_warm", self.hessian)
 
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
         nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0)
-        return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold")
+        return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold", self.hessian)
 
     @functools.cached_property
     def _levels(self) -> list:
@@ -242,12 +258,19 @@ class XECModel:
             sizes.append(n)
             n *= 4
         opts = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
-        return [CompiledNLP(problems.xec_problem(m, self.grading), opts, f"xec_level_{m}") for m in sizes]
+        return [CompiledNLP(problems.xec_problem(m, self.grading), opts, f"xec_level_{m}", self.hessian)
+                for m in sizes]
 
     @functools.cached_property
     def _fine_cold(self) -> CompiledNLP:
         """Cold solver on the fine mesh: built only if a coarse or warm stage ever fails."""
-        return CompiledNLP(self.nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_fine_cold")
+        return CompiledNLP(self.nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_fine_cold",
+                           self.hessian)
+
+    @property
+    def hessian_path(self) -> str:
+        """``"compiled"`` or ``"sx"``: where the fine mesh's Hessian comes from."""
+        return self._warm.hessian_path
 
     @property
     def nlp(self) -> problems.NLP:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cache import cache_dir
 from ..params import b_over_k_from_poisson
 from ..progress import progress
 
@@ -159,16 +160,6 @@ def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Exe
                           energies=np.array([c[1] for c in columns]),
                           success=np.array([c[2] for c in columns]), n=int(n), b_over_k=b_over_k,
                           version=__version__)
-
-
-def cache_dir() -> str:
-    """Where libraries are cached: ``$XEC_NLP_CACHE``, else
-    ``$XDG_CACHE_HOME/xec_nlp``, else ``~/.cache/xec_nlp``."""
-    env = os.environ.get("XEC_NLP_CACHE")
-    if env:
-        return env
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "xec_nlp")
 
 
 def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
