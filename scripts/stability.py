@@ -54,7 +54,16 @@ def main(argv=None):
     ap.add_argument("--bk", type=float, nargs="+", default=BK)
     ap.add_argument("--grading", type=float, default=0.0, help="mesh grading of the XEC models")
     ap.add_argument("--coarse-n", type=int, default=32, help="segments of the first (cold) stage")
+    ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                    help="IPOPT option for every XEC solve (repeatable), e.g. mumps_pivot_order=6")
     args = ap.parse_args(argv)
+    ipopt = {}
+    for item in args.option:
+        name, _, value = item.partition("=")
+        try:
+            ipopt[name] = int(value) if value.lstrip("-").isdigit() else float(value)
+        except ValueError:
+            ipopt[name] = value
     os.makedirs(args.out, exist_ok=True)
     rows = []
     t_start = time.perf_counter()
@@ -65,7 +74,7 @@ def main(argv=None):
         total = len(args.ns) * len(args.ks) * len(args.ws) * len(args.bk)
         with progress(total=total, desc="stability cases") as bar:
             for n in args.ns:
-                model = xec_nlp.XECModel(n=n, grading=args.grading, coarse_n=args.coarse_n)
+                model = xec_nlp.XECModel(n=n, grading=args.grading, coarse_n=args.coarse_n, **ipopt)
                 for k in args.ks:
                     for w in args.ws:
                         for bk in args.bk:

@@ -31,14 +31,23 @@ from .params import Params
 from .solution import Solution, SolverError
 
 #: IPOPT options of a cold solve.  A small initial barrier parameter and bound
-#: push matter: the start lies on hundreds of exclusion constraints.
+#: push matter: the start lies on hundreds of exclusion constraints.  Chosen by
+#: measurement on the 1296-case stability grid (README, "IPOPT options"):
+#: ``bound_relax_factor = 0`` (IPOPT's default 1e-8 relaxes the exclusion
+#: constraints, which the stiff cases exploit: energies up to 0.8 % too low at
+#: k = 1e5, b = 1e10, same iterations without it) and QAMD ordering in MUMPS
+#: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400).
 COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
-                "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8}
+                "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
+                "bound_relax_factor": 0.0, "mumps_pivot_order": 6}
 #: Extra IPOPT options of a warm-started solve (primal and dual start).  A warm
 #: solve that needs more than ``max_iter`` iterations has wandered off (into the
 #: badly regularised regime that costs MUMPS dearly); the cold path takes over.
-WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-7, "max_iter": 40,
-                "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
+#: ``mu_init = 1e-9`` with ``barrier_tol_factor = 100`` (from 1e-7 and 10):
+#: 8 % fewer iterations on the default sweep at n = 200-3200 and 35x smaller
+#: errors at n = 200 (measured, README).
+WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_factor": 100,
+                "max_iter": 40, "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
                 "warm_start_mult_bound_push": 1e-3, "warm_start_slack_bound_push": 1e-9,
                 "warm_start_slack_bound_frac": 1e-9}
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
