@@ -1,11 +1,13 @@
-"""IPOPT solvers for the TEA and XEC problems: build once, solve many times.
+"""The TEA and XEC models: build once, solve many times.
 
 Room: *solver*.  A model object compiles its NLP and ``nlpsol`` once (lazily,
 on first use) and re-solves it with new parameter values passed as ``p``;
 only a change of structure (mesh size, grading, options) builds anew.
+IPOPT's options and the compiled ``nlpsol`` live in :mod:`xec_nlp.ipopt`, the
+closed-form TEA in :mod:`xec_nlp.tea`.
 
-The default XEC start is *mesh sequencing*: the TEA cap is solved first
-(three variables), the XEC problem is solved cold on a coarse mesh from that
+The default XEC start is *mesh sequencing*: the TEA cap first (closed form,
+no solver), then the XEC problem is solved cold on a coarse mesh from that
 cap, and the solution (primal values and multipliers) is interpolated onto
 meshes 4x finer in turn up to the requested one, where IPOPT finishes from a
 warm start each time.  A cold start
@@ -22,96 +24,15 @@ import math
 import threading
 import time
 
-import casadi as ca
 import numpy as np
 
 from . import geometry, kernels, problems, tea
 from .geometry import SPHERE_VOLUME
+# the IPOPT room; its names stay importable from here
+from .ipopt import COLD_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401
+from .ipopt import merged_options as _ipopt_options
 from .params import Params
 from .solution import Solution, SolverError
-
-#: IPOPT options of a cold solve.  A small initial barrier parameter and bound
-#: push matter: the start lies on hundreds of exclusion constraints.  Chosen by
-#: measurement on the 1296-case stability grid (README, "IPOPT options"):
-#: ``bound_relax_factor = 0`` (IPOPT's default 1e-8 relaxes the exclusion
-#: constraints, which the stiff cases exploit: energies up to 0.8 % too low at
-#: k = 1e5, b = 1e10, same iterations without it) and QAMD ordering in MUMPS
-#: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400).
-COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
-                "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
-                "bound_relax_factor": 0.0, "mumps_pivot_order": 6}
-#: Extra IPOPT options of a warm-started solve (primal and dual start).  A warm
-#: solve that needs more than ``max_iter`` iterations has wandered off (into the
-#: badly regularised regime that costs MUMPS dearly); the cold path takes over.
-#: ``mu_init = 1e-9`` with ``barrier_tol_factor = 100`` (from 1e-7 and 10):
-#: 8 % fewer iterations on the default sweep at n = 200-3200 and 35x smaller
-#: errors at n = 200 (measured, README).
-WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_factor": 100,
-                "max_iter": 40, "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
-                "warm_start_mult_bound_push": 1e-3, "warm_start_slack_bound_push": 1e-9,
-                "warm_start_slack_bound_frac": 1e-9}
-SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-
-
-def _ipopt_options(base: dict, user: dict) -> dict:
-    opts = dict(base)
-    for key, value in user.items():
-        opts[key[len("ipopt."):] if key.startswith("ipopt.") else key] = value
-    return opts
-
-
-class CompiledNLP:
-    """An :class:`~xec_nlp.problems.NLP` with its IPOPT ``nlpsol``, built once."""
-
-    def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str, hessian: str = "auto"):
-        self.nlp = nlp
-        # our own grad_f, and no NLP gradient function (it would only serve lam_p,
-        # which nothing here reads): nlpsol builds 5x faster at n = 3200
-        opts = {"print_time": False, "ipopt": ipopt_options, "no_nlp_grad": True,
-                "calc_lam_p": False}
-        derivatives = nlp.derivatives(hessian)
-        if ipopt_options.get("hessian_approximation", "exact") == "exact":
-            opts.update(derivatives)
-        else:
-            opts.update({key: derivatives[key] for key in ("grad_f", "jac_g")})
-        #: ``"compiled"`` (segment kernels, :mod:`xec_nlp.kernels`) or ``"sx"``
-        self.hessian_path = nlp.hessian_path[kernels.hessian_mode(hessian)]
-        self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
-
-    def run(self, x0, p, lam_g0=None, lam_x0=None, fixed=None) -> dict:
-        """Solve once; returns primal, multipliers and IPOPT's outcome.
-
-        ``fixed`` maps scalar variable names (``"h"``, ``"R"``) to values held
-        fixed (by equal bounds) for a constrained minimisation.
-        """
-        nlp = self.nlp
-        lbx, ubx = nlp.lbx, nlp.ubx
-        if fixed:
-            lbx, ubx, x0 = lbx.copy(), ubx.copy(), np.array(x0, dtype=float)
-            scalars = [name for name, sl in nlp.blocks.items() if sl.stop - sl.start == 1]
-            for name, value in fixed.items():
-                if name not in scalars:
-                    raise ValueError(f"fix: {name!r} is not a scalar variable of the "
-                                     f"{nlp.kind.upper()} problem; use one of {scalars}")
-                value = float(value)
-                if not (np.isfinite(value) and value > 0):
-                    raise ValueError(f"fix: {name} = {value} must be finite and > 0")
-                lbx[nlp.blocks[name]] = ubx[nlp.blocks[name]] = x0[nlp.blocks[name]] = value
-        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
-        if lam_g0 is not None:
-            args["lam_g0"] = lam_g0
-        if lam_x0 is not None:
-            args["lam_x0"] = lam_x0
-        res = self.solver(**args)
-        stats = self.solver.stats()
-        out = {key: np.asarray(res[key], dtype=float).ravel() for key in ("x", "lam_g", "lam_x")}
-        out["f"] = float(res["f"])
-        status = stats.get("return_status", "unknown")
-        finite = np.isfinite(out["f"]) and np.all(np.isfinite(out["x"]))
-        out["status"] = status if finite else "NaN_in_result"
-        out["success"] = bool(status in SUCCESS_STATUSES and finite)
-        out["iterations"] = int(stats.get("iter_count", 0))
-        return out
 
 
 def _micro_angle(profile: np.ndarray) -> float:
