@@ -154,20 +154,21 @@ def _vertex_coordinates(layout, i, zero):
     return [rho, z]
 
 
-def profile_hessian(layout, s_index: int, volume_row: int, kernels) -> ca.Function:
+def profile_hessian(layout, area_weight: ca.Function, volume_row: int, kernels) -> ca.Function:
     """``(x, p, lam_f, lam_g) -> upper triangle of the profile sums' Lagrangian Hessian``.
 
-    The profile sums enter the Lagrangian as ``lam_f s 2 pi sum(area_i)`` (surface
-    energy) and ``lam_g[volume_row] pi sum(volume_i) / V_sphere`` (volume constraint).
+    The profile sums enter the Lagrangian as ``lam_f c(p) 2 pi sum(area_i)`` (the
+    energy's free-area part, ``c = area_weight(p)``: ``s`` for the paper's surface
+    term) and ``lam_g[volume_row] pi sum(volume_i) / V_sphere`` (volume constraint).
     """
     n, nx = layout.n, layout.nx
     zero = nx
     x = ca.MX.sym("x", nx)
-    p = ca.MX.sym("p", 4)
+    p = ca.MX.sym("p", area_weight.size1_in(0))
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", layout.ng)
     x_ext = ca.vertcat(x, 0.0)
-    c_area = lam_f * p[s_index] * 2.0 * math.pi
+    c_area = lam_f * area_weight(p) * 2.0 * math.pi
     c_volume = lam_g[volume_row] * math.pi / SPHERE_VOLUME
 
     def coords(vertices):

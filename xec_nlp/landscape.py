@@ -67,6 +67,9 @@ def kkt_functions(nlp) -> KKTFunctions:
 def _model_for(solution: Solution, model=None):
     if model is not None:
         return model
+    if solution.custom_terms:
+        raise ValueError("this solution has energy terms other than the paper's: pass the "
+                         "model that solved it (model=...)")
     if solution.x.size <= 3:
         return cached_tea_model(solution.n)
     return cached_xec_model(solution.n, solution.grading)

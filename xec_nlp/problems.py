@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import energy, geometry
+from . import geometry
 from .geometry import SPHERE_VOLUME
 
 MIN_SEGMENTS = 8
@@ -162,9 +162,13 @@ class NLP:
     ubg: np.ndarray
     param_names: tuple
     terms: ca.Function
-    #: ``(f_rest, g_rest)``: ``f`` and ``g`` without the profile sums (area in ``f``,
-    #: volume in ``g``), whose Hessian :mod:`~xec_nlp.kernels` assembles (XEC only)
+    #: ``(f_rest, g_rest, area_weight)``: ``f`` and ``g`` without the profile sums
+    #: (area in ``f``, volume in ``g``), whose Hessian :mod:`~xec_nlp.kernels`
+    #: assembles, and ``d f / d free_area`` as a Function of ``p`` (XEC only, and
+    #: only when ``f`` is linear in the free area with such a coefficient)
     hessian_split: tuple | None = None
+    #: True when the energy terms are not the paper's (:mod:`xec_nlp.terms`)
+    custom_terms: bool = False
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
         if name in ("layout", "_derivatives", "hessian_split"):
@@ -201,7 +205,7 @@ class NLP:
         if mode == "compiled" and compiled is None:
             raise RuntimeError("hessian='compiled': the segment kernels could not be compiled "
                                "(no working C compiler; see the xec_nlp log)")
-        f, g_hess = self.hessian_split if compiled is not None else (self.f, g)
+        f, g_hess = self.hessian_split[:2] if compiled is not None else (self.f, g)
         lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
         hess = lam_f * ca.hessian(f, x)[0]
         for sl in blocks:
@@ -209,7 +213,7 @@ class NLP:
         names = (["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess)], *names)
         if compiled is not None:
-            profile = kernels.profile_hessian(self.layout, self.param_names.index("s"),
+            profile = kernels.profile_hessian(self.layout, self.hessian_split[2],
                                               self.g_blocks["volume"].start, compiled)
             X, P = ca.MX.sym("x", x.numel()), ca.MX.sym("p", p.numel())
             LF, LG = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
@@ -229,33 +233,56 @@ def _bounds(layout, lower, upper):
     return lbx, ubx
 
 
-def tea_problem(n_profile: int = 200) -> NLP:
+def tea_problem(n_profile: int = 200, terms=None) -> NLP:
     """The TEA model: a spherical cap ``(h, R)`` of the undeformed volume.
 
     ``n_profile`` only sets how many points of the cap outline a solution
     reports; it does not enter the NLP (three variables, two constraints).
+    ``terms`` (default the paper's, :mod:`xec_nlp.terms`): terms that need the
+    foot volume vanish here (no foot) and are reported as 0.
     """
     layout = tea_layout(n_profile)
     h, R, a = ca.SX.sym("h"), ca.SX.sym("R"), ca.SX.sym("a")
     k, w, s = ca.SX.sym("k"), ca.SX.sym("w"), ca.SX.sym("s")
     x = ca.vertcat(h, R, a)
     p = ca.vertcat(k, w, s)
-    terms = [
-        energy.hertz(k, a),
-        ca.SX(0.0),
-        energy.surface(s, geometry.cap_lateral_area(h, R), a**2),
-        energy.adhesion(w, a**2),
-    ]
+    quantities = {"a": a, "h": h, "R": R, "dV": ca.SX(0.0), "rho0_sq": a**2,
+                  "free_area": geometry.cap_lateral_area(h, R)}
+    names, exprs = _term_expressions(terms, {"k": k, "w": w, "s": s}, quantities, skip_foot=True)
     g = ca.vertcat(
         geometry.cap_volume(h, R) / SPHERE_VOLUME - 1.0,
         a**2 - geometry.cap_contact_radius_sq(h, R),
     )
     lbx, ubx = _bounds(layout, {"h": 0.0, "R": 0.0, "a": 0.0}, {"h": 2.0})
     return NLP(
-        layout=layout, x=x, p=p, f=terms[0] + terms[2] + terms[3], g=g,
+        layout=layout, x=x, p=p, f=sum(exprs[1:], exprs[0]), g=g,
         lbx=lbx, ubx=ubx, lbg=np.zeros(2), ubg=np.zeros(2), param_names=("k", "w", "s"),
-        terms=ca.Function("tea_terms", [x, p], terms, ["x", "p"], list(energy.TERMS)),
+        terms=ca.Function("tea_terms", [x, p], exprs, ["x", "p"], names),
+        custom_terms=_custom(terms),
     )
+
+
+def _custom(terms) -> bool:
+    from .terms import is_default, model_terms
+    return not is_default(model_terms(terms))
+
+
+def _term_expressions(terms, params, quantities, skip_foot=False):
+    """Names and expressions of a model's terms (see :mod:`xec_nlp.terms`)."""
+    from .terms import model_terms
+    names, exprs = [], []
+    for term in model_terms(terms):
+        missing = [name for name in term.params if name not in params]
+        if skip_foot and "dV" in term.needs:
+            expr = ca.SX(0.0)                     # no foot: the term vanishes
+        elif missing:
+            raise ValueError(f"term {term.name!r} needs parameters {missing}, which this "
+                             f"problem does not have ({tuple(params)})")
+        else:
+            expr = term(params, quantities)
+        names.append(term.name)
+        exprs.append(ca.SX(expr))
+    return names, exprs
 
 
 def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:
@@ -274,8 +301,9 @@ def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:
     return weights / weights.sum()
 
 
-def xec_problem(n: int = 200, grading: float = 0.0) -> NLP:
-    """The XEC model discretised with ``n`` profile segments (see module docs)."""
+def xec_problem(n: int = 200, grading: float = 0.0, terms=None) -> NLP:
+    """The XEC model discretised with ``n`` profile segments (see module docs);
+    ``terms``: the energy terms (default the paper's, :mod:`xec_nlp.terms`)."""
     layout = xec_layout(n, grading)
     n, frac = layout.n, layout.fractions
     rho_free = ca.SX.sym("rho", n)
@@ -287,12 +315,15 @@ def xec_problem(n: int = 200, grading: float = 0.0) -> NLP:
     z = ca.vertcat(0.0, z_free, h)
     rho0_sq = rho[0] ** 2
     free_area = 2.0 * math.pi * ca.sum1(geometry.corrected_area_terms(rho, z))
-    terms = [
-        energy.hertz(k, a),
-        energy.bulk(b, dV),
-        energy.surface(s, free_area, rho0_sq),
-        energy.adhesion(w, rho0_sq),
-    ]
+    # the terms see the free area as a symbol first: if the energy is linear in it
+    # with a coefficient of p alone, its Hessian can come from kernels.py
+    area = ca.SX.sym("free_area")
+    names, exprs = _term_expressions(terms, {"k": k, "w": w, "s": s, "b": b},
+                                     {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho0_sq,
+                                      "free_area": area})
+    f_area = sum(exprs[1:], exprs[0])
+    weight = ca.jacobian(f_area, area)
+    terms_out = ca.substitute(exprs, [area], [free_area])
     volume = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z))
     # segment lengths relative to their mesh fraction; times n for an O(1) Jacobian
     rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * frac)) ** 2)
@@ -311,15 +342,19 @@ def xec_problem(n: int = 200, grading: float = 0.0) -> NLP:
     x = ca.vertcat(rho_free, z_free, h, R, a, dV)
     p = ca.vertcat(k, w, s, b)
     lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {})
-    # the same without the profile sums (their Hessian comes from kernels.py)
-    f_rest = terms[0] + terms[1] + energy.surface(s, 0.0, rho0_sq) + terms[3]
-    g_rest = ca.vertcat(*[g[name] if name != "volume" else ca.SX(-1.0) for name in XEC_CONSTRAINTS])
+    split = None
+    if not ca.depends_on(weight, ca.vertcat(area, x)):
+        # the same without the profile sums (their Hessian comes from kernels.py)
+        f_rest = ca.substitute(f_area, area, ca.SX(0.0))
+        g_rest = ca.vertcat(*[g[name] if name != "volume" else ca.SX(-1.0)
+                              for name in XEC_CONSTRAINTS])
+        split = (f_rest, g_rest, ca.Function("area_weight", [p], [weight]))
     return NLP(
-        layout=layout, x=x, p=p, f=terms[0] + terms[1] + terms[2] + terms[3],
+        layout=layout, x=x, p=p, f=ca.substitute(f_area, area, free_area),
         g=ca.vertcat(*[g[name] for name in XEC_CONSTRAINTS]),
         lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
-        terms=ca.Function("xec_terms", [x, p], terms, ["x", "p"], list(energy.TERMS)),
-        hessian_split=(f_rest, g_rest),
+        terms=ca.Function("xec_terms", [x, p], terms_out, ["x", "p"], names),
+        hessian_split=split, custom_terms=_custom(terms),
     )
 
 

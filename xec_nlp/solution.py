@@ -91,6 +91,9 @@ class Solution:
     lam_g: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     grading: float = 0.0
+    #: solved with energy terms other than the paper's (:mod:`xec_nlp.terms`);
+    #: landscape queries then need the model (``model=``)
+    custom_terms: bool = False
 
     # scipy.optimize.OptimizeResult-style aliases
     @property
@@ -114,11 +117,13 @@ class Solution:
         return self.R
 
     def as_row(self) -> dict:
-        """A flat dict with the columns of :data:`ROW_FIELDS` (angles in degrees)."""
+        """A flat dict with the columns of :data:`ROW_FIELDS` (angles in degrees; a term
+        the model does not have is 0, terms beyond the paper's four are left out)."""
         p = self.params
         row = {"model": self.model, "k": p.k, "w": p.w, "s": p.s, "b": p.b, "n": self.n,
                "h": self.h, "R": self.R, "a": self.a, "contact_radius": self.contact_radius,
-               "foot_volume": self.foot_volume, **self.terms, "energy": self.energy,
+               "foot_volume": self.foot_volume, "hertz": 0.0, "bulk": 0.0, "surface": 0.0,
+               "adhesion": 0.0, **self.terms, "energy": self.energy,
                "contact_angle_macro": math.degrees(self.contact_angle_macro),
                "contact_angle_micro": math.degrees(self.contact_angle_micro),
                "laplace_pressure": self.laplace_pressure, "iterations": self.iterations,

@@ -33,6 +33,7 @@ from .ipopt import COLD_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # 
 from .ipopt import merged_options as _ipopt_options
 from .params import Params
 from .solution import Solution, SolverError
+from .terms import is_default, model_terms
 
 
 def _micro_angle(profile: np.ndarray) -> float:
@@ -47,8 +48,7 @@ def _micro_angle(profile: np.ndarray) -> float:
 def _solution(model, params, compiled, res, n, wall_time, iterations, profile=None):
     nlp = compiled.nlp
     x, p = res["x"], _param_vector(nlp, params)
-    terms = {name: float(v) for name, v in zip(
-        ("hertz", "bulk", "surface", "adhesion"), nlp.terms(x, p))}
+    terms = {name: float(v) for name, v in zip(nlp.terms.name_out(), nlp.terms(x, p))}
     h, R, a = (nlp.scalar(x, name) for name in ("h", "R", "a"))
     if profile is None:
         profile = nlp.profile(x)
@@ -64,7 +64,7 @@ def _solution(model, params, compiled, res, n, wall_time, iterations, profile=No
         contact_angle_micro=_micro_angle(profile) if is_xec else macro,
         success=res["success"], status=res["status"], iterations=iterations,
         wall_time=wall_time, x=x, lam_g=res["lam_g"], lam_x=res["lam_x"],
-        grading=nlp.layout.grading,
+        grading=nlp.layout.grading, custom_terms=nlp.custom_terms,
     )
 
 
@@ -91,21 +91,28 @@ class TEAModel:
     method : {"manifold", "ipopt"}
         ``"manifold"`` (default): the closed-form root of :mod:`xec_nlp.tea`
         (microseconds); ``"ipopt"``: the three-variable NLP.  A solve with
-        ``fix`` (a constrained landscape query) always takes the NLP.
+        ``fix`` (a constrained landscape query) or with terms other than the
+        paper's always takes the NLP.
+    terms, elastic
+        Energy terms and elastic law, see :func:`xec_nlp.terms.model_terms`
+        (default: the paper's four terms, Hertz).
     **options
         IPOPT options overriding :data:`COLD_OPTIONS`.
     """
 
-    def __init__(self, n_profile: int = 200, method: str = "manifold", **options):
+    def __init__(self, n_profile: int = 200, method: str = "manifold", *, terms=None,
+                 elastic=None, **options):
         self.n = _whole("n_profile", n_profile, 1)
         if method not in ("manifold", "ipopt"):
             raise ValueError(f"method = {method!r} must be 'manifold' or 'ipopt'")
-        self.method = method
+        self.terms = model_terms(terms, elastic)
+        self.method = method if is_default(self.terms) else "ipopt"
         self.options = options
 
     @functools.cached_property
     def compiled(self) -> CompiledNLP:
-        return CompiledNLP(problems.tea_problem(self.n), _ipopt_options(COLD_OPTIONS, self.options), "tea")
+        return CompiledNLP(problems.tea_problem(self.n, self.terms),
+                           _ipopt_options(COLD_OPTIONS, self.options), "tea")
 
     def solve(self, k, w, s=1.0, *, raise_on_failure=True, fix=None) -> Solution:
         """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`.
@@ -144,6 +151,10 @@ class XECModel:
         Mesh grading, see :func:`xec_nlp.problems.mesh_fractions` (0: uniform).
     coarse_n : int
         Mesh of the cold first stage (see module docs).
+    terms, elastic
+        Energy terms and elastic law, see :func:`xec_nlp.terms.model_terms`
+        (default: the paper's four terms, Hertz).  They are structure: another
+        choice is another model.
     hessian : {"auto", "compiled", "sx"}
         Where the Lagrangian Hessian's profile part comes from: the compiled
         segment kernels (:mod:`xec_nlp.kernels`; needs a C compiler, once per
@@ -155,7 +166,7 @@ class XECModel:
     """
 
     def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32,
-                 hessian: str = "auto", **options):
+                 hessian: str = "auto", *, terms=None, elastic=None, **options):
         problems.mesh_fractions(n, grading)  # validates n and grading early
         if int(coarse_n) < problems.MIN_SEGMENTS:
             raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
@@ -165,17 +176,19 @@ class XECModel:
         self.grading = float(grading)
         self.coarse_n = min(int(coarse_n), self.n)
         self.options = options
-        self.tea = TEAModel(self.n)
+        self.terms = model_terms(terms, elastic)
+        self.tea = TEAModel(self.n, terms=self.terms)
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
-        nlp = problems.xec_problem(self.n, self.grading)
+        nlp = problems.xec_problem(self.n, self.grading, self.terms)
         return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
                            "xec_warm", self.hessian)
 
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
-        nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0)
+        nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0,
+                                   self.terms)
         return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold", self.hessian)
 
     @functools.cached_property
@@ -188,7 +201,8 @@ class XECModel:
             sizes.append(n)
             n *= 4
         opts = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
-        return [CompiledNLP(problems.xec_problem(m, self.grading), opts, f"xec_level_{m}", self.hessian)
+        return [CompiledNLP(problems.xec_problem(m, self.grading, self.terms), opts, f"xec_level_{m}",
+                            self.hessian)
                 for m in sizes]
 
     @functools.cached_property

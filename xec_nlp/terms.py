@@ -1,0 +1,115 @@
+"""Energy terms as parts a problem assembles.  Room: *problem* (the energy side).
+
+A :class:`Term` declares the parameters it reads (names in ``p``: ``k, w, s,
+b``), the geometric quantities it needs from a transcription and its
+expression; :mod:`xec_nlp.problems` sums the terms of a model over whatever
+transcription it builds.  The quantities a transcription provides:
+
+==============  ===============================================================
+``a``           cap contact radius [R0]
+``h``, ``R``    cap height and cap radius [R0]
+``dV``          foot volume [R0^3] (0 for TEA)
+``rho0_sq``     squared radius of the whole wetted disc [R0^2]
+``free_area``   area of the free surface (foot and exposed cap) [R0^2]
+==============  ===============================================================
+
+The default model is :data:`DEFAULT_TERMS` (the paper's four terms, the
+expressions of :mod:`xec_nlp.energy`).  A different elastic law is
+:func:`elastic_law` (a CasADi expression in ``a, h, R, k``); any other term is
+a :class:`Term` passed to ``XECModel(terms=...)`` / ``TEAModel(terms=...)``,
+with no edit of the solver.  A term's constants are part of the model's
+structure (a new value builds a new model); its parameters come from ``p``.
+Terms are reported in ``Solution.terms`` by name; the elastic term keeps the
+name ``"hertz"`` whatever its law, so tables keep their columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from . import energy
+
+QUANTITIES = ("a", "h", "R", "dV", "rho0_sq", "free_area")
+PARAMETERS = ("k", "w", "s", "b")
+
+
+@dataclass(frozen=True, eq=False)
+class Term:
+    """One energy term.
+
+    Parameters
+    ----------
+    name : str
+        Its key in ``Solution.terms`` (``"hertz"``, ``"bulk"``, ``"surface"``,
+        ``"adhesion"`` for the paper's; anything else for a new one).
+    params : tuple of str
+        Parameters it reads, from :data:`PARAMETERS`.
+    needs : tuple of str
+        Quantities it needs, from :data:`QUANTITIES`.
+    expression : callable
+        ``expression(p, q) -> casadi.SX``: ``p`` and ``q`` map the names above
+        to CasADi symbols or expressions; energy in ``gamma R0^2``.
+    """
+
+    name: str
+    params: tuple
+    needs: tuple
+    expression: Callable
+
+    def __post_init__(self):
+        bad = [x for x in self.params if x not in PARAMETERS]
+        if bad:
+            raise ValueError(f"term {self.name!r}: unknown parameters {bad}; use {PARAMETERS}")
+        bad = [x for x in self.needs if x not in QUANTITIES]
+        if bad:
+            raise ValueError(f"term {self.name!r}: unknown quantities {bad}; use {QUANTITIES}")
+        if not callable(self.expression):
+            raise ValueError(f"term {self.name!r}: expression must be callable (p, q) -> SX")
+
+    def __call__(self, p: dict, q: dict):
+        return self.expression({x: p[x] for x in self.params}, {x: q[x] for x in self.needs})
+
+
+HERTZ = Term("hertz", ("k",), ("a",), lambda p, q: energy.hertz(p["k"], q["a"]))
+BULK = Term("bulk", ("b",), ("dV",), lambda p, q: energy.bulk(p["b"], q["dV"]))
+SURFACE = Term("surface", ("s",), ("free_area", "rho0_sq"),
+               lambda p, q: energy.surface(p["s"], q["free_area"], q["rho0_sq"]))
+ADHESION = Term("adhesion", ("w",), ("rho0_sq",), lambda p, q: energy.adhesion(p["w"], q["rho0_sq"]))
+#: the paper's model
+DEFAULT_TERMS = (HERTZ, BULK, SURFACE, ADHESION)
+
+
+def elastic_law(law) -> Term:
+    """The elastic term for ``law``: ``"hertz"`` (``k/15 a^5``, the paper's) or a
+    callable ``law(a, h, R, k) -> casadi expression`` [gamma R0^2]."""
+    if law is None or (isinstance(law, str) and law == "hertz"):
+        return HERTZ
+    if isinstance(law, Term):
+        return law
+    if callable(law):
+        return Term("hertz", ("k",), ("a", "h", "R"),
+                    lambda p, q: law(q["a"], q["h"], q["R"], p["k"]))
+    raise ValueError(f"elastic law {law!r}: give 'hertz' or a callable (a, h, R, k) -> expression")
+
+
+def model_terms(terms=None, elastic=None) -> tuple:
+    """The terms of a model: ``terms`` (default :data:`DEFAULT_TERMS`) with the
+    elastic term replaced by ``elastic_law(elastic)`` when ``elastic`` is given."""
+    terms = tuple(DEFAULT_TERMS if terms is None else terms)
+    if not terms or not all(isinstance(t, Term) for t in terms):
+        raise ValueError("terms must be a non-empty sequence of xec_nlp.terms.Term")
+    names = [t.name for t in terms]
+    if len(set(names)) != len(names):
+        raise ValueError(f"terms have repeated names: {names}")
+    if elastic is not None:
+        law = elastic_law(elastic)
+        terms = tuple(law if t.name == "hertz" else t for t in terms)
+        if "hertz" not in names:
+            terms = (law,) + terms
+    return terms
+
+
+def is_default(terms) -> bool:
+    """True for the paper's four terms (what the closed-form TEA solves)."""
+    return tuple(terms) == DEFAULT_TERMS
