@@ -100,14 +100,16 @@ def frustum_volumes(rho, z):
     return (z[1:] - z[:-1]) * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0
 
 
-def vertex_curvatures(rho, z):
+def vertex_curvatures(rho, z, end="axis"):
     """Menger curvature at every vertex ``0 .. n`` of the profile.
 
     The curvature of the circle through vertices ``i - 1, i, i + 1``, positive
     where the profile turns towards the liquid (convex, like a sphere).  It is
-    exact for points on a circle, whatever their spacing.  At the top vertex
-    the profile's mirror image across the axis supplies the missing
-    neighbour; at the contact vertex the value of vertex 1 is used.
+    exact for points on a circle, whatever their spacing.  At the contact
+    vertex the value of vertex 1 is used; at the last vertex, with
+    ``end="axis"`` (a profile ending on the axis) the profile's mirror image
+    across the axis supplies the missing neighbour, with ``end="free"`` (a
+    meniscus ending on the cap) the value of vertex ``n - 1`` is used.
     """
     drho = rho[1:] - rho[:-1]
     dz = z[1:] - z[:-1]
@@ -115,35 +117,36 @@ def vertex_curvatures(rho, z):
     cross = drho[:-1] * dz[1:] - dz[:-1] * drho[1:]
     span = _sqrt((drho[:-1] + drho[1:]) ** 2 + (dz[:-1] + dz[1:]) ** 2)
     inner = 2.0 * cross / (seg[:-1] * seg[1:] * span)
-    top = 2.0 * dz[-1] / seg[-1] ** 2
+    top = 2.0 * dz[-1] / seg[-1] ** 2 if end == "axis" else inner[-1]
     return _cat(inner[0], inner, top)
 
 
-def _segment_terms(rho, z):
+def _segment_terms(rho, z, end="axis"):
     drho = rho[1:] - rho[:-1]
     dz = z[1:] - z[:-1]
     seg_sq = drho * drho + dz * dz
-    kappa_v = vertex_curvatures(rho, z)
+    kappa_v = vertex_curvatures(rho, z, end)
     kappa = 0.5 * (kappa_v[:-1] + kappa_v[1:])
     return dz, seg_sq, _sqrt(seg_sq), kappa, 0.5 * (rho[:-1] + rho[1:])
 
 
-def corrected_area_terms(rho, z):
+def corrected_area_terms(rho, z, end="axis"):
     """Per-segment area of revolution over ``2 pi``, to fourth order.
 
     Each segment stands for the circular arc through its ends with the mean
     curvature ``kappa`` of its two vertices: its area is
     ``2 pi [l rho_mid (1 + kappa^2 l^2 / 24) + kappa l^2 dz / 12]``.  The plain
-    frustum area (the first term alone) is only second order.
+    frustum area (the first term alone) is only second order.  ``end``: see
+    :func:`vertex_curvatures`.
     """
-    dz, seg_sq, seg, kappa, rho_mid = _segment_terms(rho, z)
+    dz, seg_sq, seg, kappa, rho_mid = _segment_terms(rho, z, end)
     return seg * rho_mid * (1.0 + kappa * kappa * seg_sq / 24.0) + kappa * seg_sq * dz / 12.0
 
 
-def corrected_volume_terms(rho, z):
+def corrected_volume_terms(rho, z, end="axis"):
     """Per-segment volume of revolution over ``pi``, to fourth order: the cone
     frustum plus the lens between chord and arc, ``kappa l^3 rho_mid / 6``."""
-    dz, seg_sq, seg, kappa, rho_mid = _segment_terms(rho, z)
+    dz, seg_sq, seg, kappa, rho_mid = _segment_terms(rho, z, end)
     return frustum_volumes(rho, z) + kappa * seg_sq * seg * rho_mid / 6.0
 
 

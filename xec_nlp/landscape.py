@@ -67,6 +67,8 @@ def kkt_functions(nlp) -> KKTFunctions:
 def _model_for(solution: Solution, model=None):
     if model is not None:
         return model
+    if solution.method != "profile":
+        raise ValueError(f"a {solution.method} solution: pass the model that solved it (model=...)")
     if solution.custom_terms:
         raise ValueError("this solution has energy terms other than the paper's: pass the "
                          "model that solved it (model=...)")

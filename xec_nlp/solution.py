@@ -94,6 +94,12 @@ class Solution:
     #: solved with energy terms other than the paper's (:mod:`xec_nlp.terms`);
     #: landscape queries then need the model (``model=``)
     custom_terms: bool = False
+    #: the transcription that solved it: ``"profile"`` (the whole free surface
+    #: meshed) or ``"meniscus"`` (:mod:`xec_nlp.meniscus`, only the foot meshed)
+    method: str = "profile"
+    #: polar angle [rad] from the top of the cap's sphere where the meniscus leaves
+    #: it (meniscus method only; NaN otherwise)
+    detach_angle: float = math.nan
 
     # scipy.optimize.OptimizeResult-style aliases
     @property

@@ -53,19 +53,27 @@ def _solution(model, params, compiled, res, n, wall_time, iterations, profile=No
     if profile is None:
         profile = nlp.profile(x)
     macro = geometry.macro_contact_angle(h, R)
-    is_xec = nlp.kind == "xec"
+    is_xec = nlp.kind != "tea"
     return Solution(
         model=model, params=params, n=n, h=h, R=R, a=a,
         contact_radius=float(profile[0, 0]) if is_xec else a,
         foot_volume=nlp.scalar(x, "dV") if is_xec else 0.0,
         energy=res["f"], terms=terms, profile=profile,
-        laplace_pressure=-float(res["lam_g"][nlp.g_blocks["volume"]][0]) / SPHERE_VOLUME,
+        laplace_pressure=_laplace_pressure(nlp, res["lam_g"]),
         contact_angle_macro=macro,
         contact_angle_micro=_micro_angle(profile) if is_xec else macro,
         success=res["success"], status=res["status"], iterations=iterations,
         wall_time=wall_time, x=x, lam_g=res["lam_g"], lam_x=res["lam_x"],
         grading=nlp.layout.grading, custom_terms=nlp.custom_terms,
     )
+
+
+def _laplace_pressure(nlp, lam_g) -> float:
+    """``-dU/dV`` of the volume the free surface encloses, from its constraint's multiplier
+    (the meniscus transcription has it, with the opposite sign, in its ``dv`` row)."""
+    if "volume" in nlp.g_blocks:
+        return -float(lam_g[nlp.g_blocks["volume"]][0]) / SPHERE_VOLUME
+    return float(lam_g[nlp.g_blocks["dv"]][0]) / SPHERE_VOLUME
 
 
 def _param_vector(nlp, params: Params):
@@ -330,7 +338,7 @@ def solve_tea(k, w, s=1.0, *, n_profile=200, raise_on_failure=True) -> Solution:
     return cached_tea_model(n_profile).solve(k, w, s, raise_on_failure=raise_on_failure)
 
 
-def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
+def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, method="profile",
               raise_on_failure=True, **options) -> Solution:
     """Equilibrium of the XEC model.
 
@@ -346,13 +354,30 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
     warm_start : Solution, optional
         A previous XEC solution (any mesh) to start from, primal and dual.
     grading : float
-        Mesh grading (0: uniform).
+        Mesh grading (0: uniform; profile method only).
+    method : {"profile", "meniscus"}
+        ``"profile"``: the whole free surface meshed (:func:`problems.xec_problem`);
+        ``"meniscus"``: only the foot meshed, the detach point a variable
+        (:mod:`xec_nlp.meniscus`; ``n`` is then the meniscus's segments, and far
+        fewer reach a given accuracy, see the README).
     raise_on_failure : bool
         Raise :class:`SolverError` when IPOPT fails (default), else return the
         last iterate with ``success=False``.
     **options
         IPOPT options (for example ``tol=1e-8``).  Models are cached per
-        ``(n, grading, options)``, so repeated calls do not rebuild.
+        ``(n, grading, method, options)``, so repeated calls do not rebuild.
     """
-    model = cached_xec_model(n, grading, **options)
+    if method == "meniscus":
+        from .meniscus_model import cached_meniscus_model
+        if grading:
+            raise ValueError("grading applies to the profile method only")
+        params = Params(k=k, w=w, s=s, b=b)
+        if params.incompressible:    # no foot: nothing to mesh, the TEA answer
+            return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
+                                                             raise_on_failure=raise_on_failure)
+        model = cached_meniscus_model(n, **options)
+    elif method == "profile":
+        model = cached_xec_model(n, grading, **options)
+    else:
+        raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
     return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)

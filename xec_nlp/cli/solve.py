@@ -58,6 +58,9 @@ def parser():
     g.add_argument("--model", choices=("xec", "tea"), default="xec",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot)")
     g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
+    g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
+                   help="profile: the whole free surface meshed; meniscus: only the foot "
+                        "meshed (n then counts its segments; 50 reach 1e-9 at k >= 1)")
     add_physical_options(p, many=False)
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print JSON (parameters, solution, SI, "
@@ -156,7 +159,8 @@ def main(argv=None) -> int:
     if args.model == "tea":
         sol = solve_tea(params.k, params.w, params.s, n_profile=args.n, raise_on_failure=False)
     else:
-        sol = solve_xec(params.k, params.w, params.s, params.b, n=args.n, raise_on_failure=False)
+        sol = solve_xec(params.k, params.w, params.s, params.b, n=args.n, method=args.method,
+                        raise_on_failure=False)
     print(json.dumps(report(sol, scale), indent=1) if args.json else table(sol, scale))
     if args.plot:
         import matplotlib

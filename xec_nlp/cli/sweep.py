@@ -76,6 +76,9 @@ def parser():
                       help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
     g = p.add_argument_group("run")
     g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
+    g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
+                   help="XEC transcription: profile (whole free surface meshed) or meniscus "
+                        "(only the foot; n counts its segments)")
     g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot); both")
     g.add_argument("--out", default="sweep_out", help="output folder")
@@ -97,6 +100,7 @@ class Plan:
     models: tuple
     n: int
     notes: list = field(default_factory=list)
+    method: str = "profile"
 
     @property
     def across(self) -> list:
@@ -233,8 +237,11 @@ def plan(args) -> Plan:
             raise ValueError("the TEA model has no bulk modulus: vary k, w or s with --model tea")
         models = ("xec",)
         notes.append("b has several values: TEA (no bulk modulus) left out")
+    if args.method == "meniscus" and "xec" in models:
+        if any(math.isinf(v) for v in (values["b"] if values["b"] is not None else [b_over_k])):
+            raise ValueError("--method meniscus needs a finite bulk modulus (b = inf: no foot)")
     out = Plan(along=vary[0], values=values, b_over_k=b_over_k, scale=scale, models=models,
-               n=args.n, notes=notes)
+               n=args.n, notes=notes, method=args.method)
     for model in out.models:       # every point's parameters checked before anything runs
         for fixed in out.rows():
             for v in values[out.along]:
@@ -305,6 +312,9 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False) -> dict:
         os.remove(csv_path)
     done = _done_keys(csv_path, fields)
     solvers = {"xec": XECModel(n=pl.n), "tea": TEAModel(n_profile=pl.n)}
+    if pl.method == "meniscus":
+        from ..meniscus_model import MeniscusModel
+        solvers["xec"] = MeniscusModel(n=pl.n)
     timing = {}
     todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
                      for f in pl.rows() for v in pl.values[pl.along])

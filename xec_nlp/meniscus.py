@@ -1,0 +1,159 @@
+"""The XEC model with only the foot meshed: the detach point is a variable.
+
+Room: *problem* (a second transcription of the same energy; never calls IPOPT).
+
+The full-profile transcription (:func:`xec_nlp.problems.xec_problem`) meshes the
+whole free surface from the contact line to the top, most of it lying on the
+cap's sphere.  Here the mesh covers only the meniscus, from the contact line
+``(rho_0, 0)`` to the *detach point* ``D`` where it leaves the sphere, at polar
+angle ``phi_d`` from the top: ``D = (R sin phi_d, c + R cos phi_d)``,
+``c = h - R``.  Above ``D`` the exposed cap is exact (a spherical zone of area
+``2 pi R^2 (1 - cos phi_d)``), so at large ``k``, where the foot is small, every
+segment goes where the geometry changes.
+
+Variables: ``rho_0 .. rho_{n-1}``, ``z_1 .. z_{n-1}`` (vertex ``n`` is ``D``),
+``phi_d``, ``h``, ``R``, ``a``, ``dV``.  Constraints: the foot volume
+``dV`` equals the volume between the meniscus and the sphere (the meniscus's
+volume of revolution over ``z in [0, z_D]`` minus the sphere's); cap volume
+plus foot is the sphere's; ``a^2 = 2 R h - h^2``; equal segment lengths;
+exclusion ``|X - X0|^2 >= R^2`` at vertices ``0 .. n - 1`` and at the middle of
+every segment's arc (without the latter the last arc, curved like the
+meniscus, could run inside the cap between two vertices on its sphere: a
+spurious minimum 5e-6 below the continuum one); ``z`` monotone up to ``D``.  Area and volume are curvature-corrected as in the full profile,
+with the curvature at ``D`` taken from its neighbour (``end="free"``).
+
+The energy terms are those of :mod:`xec_nlp.terms` with
+``free_area = meniscus area + exposed cap``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from . import geometry
+from .geometry import SPHERE_VOLUME
+from .problems import NLP, Layout, _blocks, _bounds, _custom, _term_expressions, mesh_fractions
+
+CONSTRAINTS = ("foot", "dv", "cap", "segments", "exclusion", "arcs", "monotone")
+INEQUALITIES = ("exclusion", "arcs", "monotone")
+
+
+def meniscus_layout(n: int) -> Layout:
+    """Layout of the meniscus transcription with ``n`` segments."""
+    frac = mesh_fractions(n)
+    n = int(n)
+    blocks = _blocks([("rho", n), ("z", n - 1), ("phi", 1), ("h", 1), ("R", 1), ("a", 1),
+                      ("dV", 1)])
+    sizes = {"foot": 1, "dv": 1, "cap": 1, "segments": n - 1, "exclusion": n, "arcs": n,
+             "monotone": n}
+    return Layout("meniscus", n, blocks, _blocks([(c, sizes[c]) for c in CONSTRAINTS]), frac)
+
+
+def detach_point(h, R, phi):
+    """``(rho, z)`` of the point at polar angle ``phi`` (from the top) on the cap's sphere."""
+    c = h - R
+    sin, cos = (ca.sin, ca.cos) if isinstance(phi, (ca.SX, ca.MX)) else (math.sin, math.cos)
+    return R * sin(phi), c + R * cos(phi)
+
+
+def sphere_volume_below(h, R, z_top):
+    """Volume of the cap's ball between ``z = 0`` and ``z = z_top`` (a slab of revolution)."""
+    c = h - R
+    return math.pi * (R**2 * z_top - ((z_top - c) ** 3 - (-c) ** 3) / 3.0)
+
+
+def meniscus_problem(n: int = 100, terms=None) -> NLP:
+    """The XEC model with ``n`` segments on the meniscus only (see module docs)."""
+    layout = meniscus_layout(n)
+    n = layout.n
+    rho_free, z_free = ca.SX.sym("rho", n), ca.SX.sym("z", n - 1)
+    phi, h, R, a, dV = (ca.SX.sym(name) for name in ("phi", "h", "R", "a", "dV"))
+    k, w, s, b = (ca.SX.sym(name) for name in ("k", "w", "s", "b"))
+    rho_d, z_d = detach_point(h, R, phi)
+    rho = ca.vertcat(rho_free, rho_d)
+    z = ca.vertcat(0.0, z_free, z_d)
+    meniscus_area = 2.0 * math.pi * ca.sum1(geometry.corrected_area_terms(rho, z, end="free"))
+    exposed = 2.0 * math.pi * R**2 * (1.0 - ca.cos(phi))
+    under = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z, end="free"))
+    foot = under - sphere_volume_below(h, R, z_d)
+    names, exprs = _term_expressions(
+        terms, {"k": k, "w": w, "s": s, "b": b},
+        {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho[0] ** 2,
+         "free_area": meniscus_area + exposed})
+    c = h - R
+    rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * layout.fractions)) ** 2)
+    # the middle of each segment's arc (chord middle plus the sagitta kappa l^2 / 8 along
+    # the outward normal) stays outside the sphere too: vertices alone would let the last
+    # arc, curved like the meniscus, run inside the cap between two points on it
+    dz_seg, _, seg, kappa, _ = geometry._segment_terms(rho, z, end="free")
+    drho = rho[1:] - rho[:-1]
+    mid_rho = 0.5 * (rho[1:] + rho[:-1]) + kappa * seg / 8.0 * dz_seg
+    mid_z = 0.5 * (z[1:] + z[:-1]) - kappa * seg / 8.0 * drho
+    g = {
+        "foot": (geometry.cap_volume(h, R) + dV) / SPHERE_VOLUME - 1.0,
+        "dv": (dV - foot) / SPHERE_VOLUME,
+        "cap": a**2 - geometry.cap_contact_radius_sq(h, R),
+        "segments": n * (rel_sq[1:] - rel_sq[:-1]),
+        "exclusion": rho_free**2 + (z[:-1] - c) ** 2 - R**2,
+        "arcs": mid_rho**2 + (mid_z - c) ** 2 - R**2,
+        "monotone": z[1:] - z[:-1],
+    }
+    ubg = np.zeros(layout.ng)
+    for name in INEQUALITIES:
+        ubg[layout.g_blocks[name]] = np.inf
+    x = ca.vertcat(rho_free, z_free, phi, h, R, a, dV)
+    p = ca.vertcat(k, w, s, b)
+    lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {"phi": math.pi})
+    return NLP(
+        layout=layout, x=x, p=p, f=sum(exprs[1:], exprs[0]),
+        g=ca.vertcat(*[g[name] for name in CONSTRAINTS]),
+        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
+        terms=ca.Function("meniscus_terms", [x, p], exprs, ["x", "p"], names),
+        custom_terms=_custom(terms),
+    )
+
+
+def full_profile(layout: Layout, x, cap_points: int = 100) -> np.ndarray:
+    """The whole free surface of a meniscus solution: its ``n + 1`` vertices, then
+    the exposed cap from ``D`` to the top ``(0, h)`` (``cap_points`` more points)."""
+    x = np.asarray(x, dtype=float).ravel()
+    h, R, phi = (layout.scalar(x, name) for name in ("h", "R", "phi"))
+    rho_d, z_d = detach_point(h, R, phi)
+    men = np.column_stack([np.append(x[layout.blocks["rho"]], rho_d),
+                           np.concatenate([[0.0], x[layout.blocks["z"]], [z_d]])])
+    ang = np.linspace(phi, 0.0, cap_points + 1)[1:]
+    cap = np.column_stack([R * np.sin(ang), (h - R) + R * np.cos(ang)])
+    return np.vstack([men, cap])
+
+
+def guess_from_profile(layout: Layout, profile, h, R, a, dV, rel_tol=1e-6):
+    """A start for the meniscus problem from a full-profile solution.
+
+    The detach point is the first vertex (from the contact line) on the cap's
+    sphere, to ``rel_tol``; the meniscus up to it is resampled at the mesh's
+    equal arclengths.
+    """
+    prof = np.asarray(profile, dtype=float)
+    c = h - R
+    gap = np.hypot(prof[:, 0], prof[:, 1] - c) / R - 1.0
+    on = np.flatnonzero(gap[1:] < rel_tol) + 1
+    j = int(on[0]) if on.size else len(prof) - 1
+    j = max(j, 2)
+    men = prof[: j + 1]
+    phi = math.atan2(men[-1, 0], men[-1, 1] - c)
+    rho_d, z_d = detach_point(h, R, phi)
+    men = men.copy()
+    men[-1] = (rho_d, z_d)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(men, axis=0).T))])
+    nodes = np.concatenate([[0.0], np.cumsum(layout.fractions)]) * arc[-1]
+    rho = np.interp(nodes, arc, men[:, 0])
+    z = np.maximum.accumulate(np.clip(np.interp(nodes, arc, men[:, 1]), 0.0, z_d))
+    x = np.zeros(layout.nx)
+    x[layout.blocks["rho"]] = rho[:-1]
+    x[layout.blocks["z"]] = z[1:-1]
+    for name, value in (("phi", phi), ("h", h), ("R", R), ("a", a), ("dV", dV)):
+        x[layout.blocks[name]] = value
+    return x
