@@ -224,3 +224,19 @@ def test_readme_command_reference_lists_every_option():
                 continue
             for option in action.option_strings:
                 assert f"`{option}`" in part, (name, option)
+
+
+def test_meniscus_method_from_the_shell(tmp_path):
+    done = run("solve", "--k", 10, "--w", 1.95, "--n", 40, "--method", "meniscus", "--json")
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    sol = xec_nlp.solve_xec(10.0, 1.95, n=40, method="meniscus")
+    assert data["solution"]["energy"] == pytest.approx(sol.energy, rel=1e-10)
+    out = tmp_path / "men"
+    done = run("sweep", "--method", "meniscus", "--k", 1, 3, 10, "--n", 30, "--model", "xec",
+               "--no-figures", "--quiet", "--out", out)
+    assert done.returncode == 0, done.stderr
+    rows = read_rows(out / "sweep.csv")
+    assert len(rows) == 3 and all(r["success"] == "True" for r in rows)
+    bad = run("sweep", "--method", "meniscus", "--b-over-k", "inf", "--out", tmp_path / "x")
+    assert bad.returncode == 2 and "--method meniscus" in bad.stderr

@@ -214,7 +214,9 @@ def plan(args) -> Plan:
     if args.nu is not None:
         b_over_k = b_over_k_from_poisson(args.nu)
     elif args.b_over_k is not None:
-        b_over_k = finite("--b-over-k", args.b_over_k, low=0, low_open=False)
+        b_over_k = float(args.b_over_k)
+        if not b_over_k >= 0:        # inf allowed: an incompressible network, no foot
+            raise ValueError(f"--b-over-k = {b_over_k:g} must be >= 0 (inf allowed: no foot)")
     else:
         b_over_k = DEFAULT_B_OVER_K
     for name, vals in values.items():
