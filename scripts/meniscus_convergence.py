@@ -1,7 +1,7 @@
 """The meniscus-only method against the full profile: error against the continuum
 reference and time, then robustness on the stability grid.
 
-    python scripts/meniscus_convergence.py [--grid]
+    python scripts/meniscus_convergence.py [--grid] [--paper] [--small-foot]
 
 Part 1: at k = 1, 10, 100 (w = 1.95, b = 3k) the relative error in U of
 ``solve_xec(method="meniscus")`` for n = 12 .. 400 meniscus segments and of the
@@ -11,6 +11,10 @@ cold-solve time (median of 3, model built beforehand) and a warm step's time
 Part 2 (``--grid``): the 270 cases k in [1e-3, 1e5], w in {0.2 .. 1.999},
 b/k in {0.1 .. 1e5} at n = 50: how many converge, and how far their energies are
 from the full profile at n = 400.
+Part 3 (``--paper``): the paper's range, 40 k over 0.1-200 at w = 1, 1.5, 1.95,
+b = 3k, meniscus at n = 50 against the full profile at n = 1600.
+Part 4 (``--small-foot``): k = 1000, w = 1.95, b = 1e8 (a foot of 2.5e-5 R0^3),
+both methods as their meshes grow.
 """
 import argparse
 import statistics
@@ -69,13 +73,45 @@ def grid():
     print("largest:", "; ".join(f"{x[0]:+.1e} at k={x[1]:g}, w={x[2]:g}, b/k={x[3]:g}" for x in big))
 
 
+def paper():
+    model = MeniscusModel(n=50)
+    for w in (1.0, 1.5, 1.95):
+        diffs, fails = [], 0
+        for k in np.geomspace(0.1, 200, 40):
+            sol = model.solve(k, w, raise_on_failure=False)
+            if not sol.success:
+                fails += 1
+                continue
+            full = xec_nlp.solve_xec(k, w, n=1600)
+            diffs.append((sol.energy - full.energy) / abs(full.energy))
+        print(f"\npaper range, w = {w:g}: {fails} of 40 did not converge; (U_meniscus,50 - "
+              f"U_profile,1600) / |U| from {min(diffs):.1e} to {max(diffs):.1e}")
+
+
+def small_foot():
+    k, w, b = 1000.0, 1.95, 1e8
+    print("\nk = 1000, w = 1.95, b = 1e8:")
+    for n in (400, 1600, 3200):
+        sol = xec_nlp.solve_xec(k, w, b=b, n=n)
+        print(f"  profile  n = {n:4d}: U = {sol.energy:.10f}, dV = {sol.foot_volume:.4e}")
+    for n in (25, 50, 100, 200):
+        sol = MeniscusModel(n=n).solve(k, w, b=b)
+        print(f"  meniscus n = {n:4d}: U = {sol.energy:.10f}, dV = {sol.foot_volume:.4e}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--grid", action="store_true", help="also the 270-case robustness grid")
+    ap.add_argument("--paper", action="store_true", help="also the paper's range")
+    ap.add_argument("--small-foot", action="store_true", help="also one tiny foot")
     args = ap.parse_args()
     convergence()
     if args.grid:
         grid()
+    if args.paper:
+        paper()
+    if args.small_foot:
+        small_foot()
 
 
 if __name__ == "__main__":

@@ -157,3 +157,35 @@ def guess_from_profile(layout: Layout, profile, h, R, a, dV, rel_tol=1e-6):
     for name, value in (("phi", phi), ("h", h), ("R", R), ("a", a), ("dV", dV)):
         x[layout.blocks[name]] = value
     return x
+
+
+def transfer(coarse: Layout, x_coarse, lam_g_coarse, fine: Layout):
+    """A meniscus solution moved to another mesh (mesh sequencing): vertices
+    interpolated at the fine mesh's arclength fractions, scalars and the
+    multipliers of the scalar constraints kept, the per-vertex multipliers
+    (exclusion, arcs) interpolated and rescaled by the segment count.
+
+    Returns
+    -------
+    x0, lam_g0 : numpy.ndarray
+    """
+    x_coarse = np.asarray(x_coarse, dtype=float).ravel()
+    lam = np.asarray(lam_g_coarse, dtype=float).ravel()
+    prof = full_profile(coarse, x_coarse, cap_points=0)
+    s_c = np.concatenate([[0.0], np.cumsum(coarse.fractions)])
+    s_f = np.concatenate([[0.0], np.cumsum(fine.fractions)])
+    rho = np.interp(s_f, s_c, prof[:, 0])
+    z = np.maximum.accumulate(np.interp(s_f, s_c, prof[:, 1]))
+    x0 = np.zeros(fine.nx)
+    x0[fine.blocks["rho"]] = rho[:-1]
+    x0[fine.blocks["z"]] = z[1:-1]
+    for name in ("phi", "h", "R", "a", "dV"):
+        x0[fine.blocks[name]] = coarse.scalar(x_coarse, name)
+    lam0 = np.zeros(fine.ng)
+    for name in ("foot", "dv", "cap"):
+        lam0[fine.g_blocks[name]] = lam[coarse.g_blocks[name]]
+    scale = coarse.n / fine.n
+    lam0[fine.g_blocks["exclusion"]] = np.interp(s_f[:-1], s_c[:-1], lam[coarse.g_blocks["exclusion"]]) * scale
+    mid_c, mid_f = 0.5 * (s_c[1:] + s_c[:-1]), 0.5 * (s_f[1:] + s_f[:-1])
+    lam0[fine.g_blocks["arcs"]] = np.interp(mid_f, mid_c, lam[coarse.g_blocks["arcs"]]) * scale
+    return x0, lam0
