@@ -24,7 +24,10 @@ from .solver import TEAModel, XECModel, cached_tea_model, cached_xec_model
 
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
-VARIABLES = {"k": True, "w": False, "s": True, "b": True}
+VARIABLES = {"k": True, "w": False, "s": True, "b": True, "s_gel": True, "w_gel": False,
+             "s_gf": False}
+#: the split gel / fluid parameters (a walk along them needs a split MeniscusModel)
+SPLIT = ("s_gel", "w_gel", "s_gf")
 
 
 @dataclass
@@ -96,10 +99,11 @@ def _predict(history, v_next, value_of, axis: _Axis):
         lam_x=s1.lam_x + t * (s1.lam_x - s0.lam_x))
 
 
-def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0) -> Params:
+def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_gel=None,
+                 w_gel=None, s_gf=0.0) -> Params:
     """The parameters of one point of a walk along ``vary``: the fixed values with
     ``vary`` set to ``value``; ``b = b_over_k * k`` unless ``b`` is given."""
-    fixed = {"k": k, "w": w, "s": s, "b": b}
+    fixed = {"k": k, "w": w, "s": s, "b": b, "s_gel": s_gel, "w_gel": w_gel, "s_gf": s_gf}
     fixed[vary] = value
     if fixed["k"] is None:
         raise ValueError(f"a walk along {vary} needs the rigidity k (k=...)")
@@ -109,8 +113,8 @@ def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0) ->
 
 
 def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
-                 vary="k", k=None, b=None, solver: XECModel | TEAModel | None = None,
-                 max_halvings=4, predictor=True,
+                 vary="k", k=None, b=None, s_gel=None, w_gel=None, s_gf=0.0,
+                 solver: XECModel | TEAModel | None = None, max_halvings=4, predictor=True,
                  on_solution: Callable[[Solution], None] | None = None) -> Sweep:
     """Solve the model at every value of one parameter by continuation.
 
@@ -135,6 +139,9 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         ``log`` of it for ``k``, ``s``, ``b`` and the value itself for ``w``.
     k : float, optional
         Fixed rigidity, needed when ``vary`` is not ``"k"``.
+    s_gel, w_gel, s_gf : float, optional
+        Split gel / fluid surfaces (fixed, or walked along with ``vary``); they
+        need ``solver=MeniscusModel(n, split=True)`` (made for you when not given).
     b : float, optional
         Fixed bulk modulus (instead of ``b_over_k * k``).
     solver : XECModel or TEAModel, optional
@@ -166,8 +173,15 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     b_over_k = float(b_over_k)
     if math.isnan(b_over_k) or b_over_k < 0:
         raise ValueError(f"b_over_k = {b_over_k} must be >= 0 (inf allowed)")
-    fixed = {"k": k, "w": w, "s": s, "b": b, "b_over_k": b_over_k}
+    fixed = {"k": k, "w": w, "s": s, "b": b, "b_over_k": b_over_k, "s_gel": s_gel,
+             "w_gel": w_gel, "s_gf": s_gf}
     params_of = {v: point_params(vary, v, **fixed) for v in values_in}  # every point checked first
+    split = any(p.split for p in params_of.values())
+    if split and model == "tea":
+        raise ValueError("split gel / fluid surfaces: use model='xec' (the dry cap is compared)")
+    if solver is None and split:
+        from .meniscus_model import cached_meniscus_model
+        solver = cached_meniscus_model(n, split=True)
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
         solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)
     axis = _Axis(vary)
@@ -184,7 +198,8 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         p = params_of[v] if v in params_of else point_params(vary, v, **fixed)
         if model == "tea":
             return solver.solve(p.k, p.w, p.s, raise_on_failure=False)
-        return solver.solve(p.k, p.w, p.s, p.b, warm_start=warm, raise_on_failure=False)
+        extra = {"s_gel": p.s_gel, "w_gel": p.w_gel, "s_gf": p.s_gf} if split else {}
+        return solver.solve(p.k, p.w, p.s, p.b, warm_start=warm, raise_on_failure=False, **extra)
 
     def step(v_from, v_to, warm, depth):
         sol = solve(v_to, warm)

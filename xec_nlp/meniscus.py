@@ -65,13 +65,21 @@ def sphere_volume_below(h, R, z_top):
     return math.pi * (R**2 * z_top - ((z_top - c) ** 3 - (-c) ** 3) / 3.0)
 
 
-def meniscus_problem(n: int = 100, terms=None) -> NLP:
-    """The XEC model with ``n`` segments on the meniscus only (see module docs)."""
+def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
+    """The XEC model with ``n`` segments on the meniscus only (see module docs).
+
+    ``split``: the parameter vector carries ``s_gel, w_gel, s_gf`` too and the
+    terms default to :data:`xec_nlp.terms.SPLIT_TERMS`.
+    """
+    from .terms import SPLIT_TERMS
     layout = meniscus_layout(n)
     n = layout.n
     rho_free, z_free = ca.SX.sym("rho", n), ca.SX.sym("z", n - 1)
     phi, h, R, a, dV = (ca.SX.sym(name) for name in ("phi", "h", "R", "a", "dV"))
-    k, w, s, b = (ca.SX.sym(name) for name in ("k", "w", "s", "b"))
+    names_p = ("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if split else ())
+    psym = {name: ca.SX.sym(name) for name in names_p}
+    if split and terms is None:
+        terms = SPLIT_TERMS
     rho_d, z_d = detach_point(h, R, phi)
     rho = ca.vertcat(rho_free, rho_d)
     z = ca.vertcat(0.0, z_free, z_d)
@@ -79,10 +87,12 @@ def meniscus_problem(n: int = 100, terms=None) -> NLP:
     exposed = 2.0 * math.pi * R**2 * (1.0 - ca.cos(phi))
     under = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z, end="free"))
     foot = under - sphere_volume_below(h, R, z_d)
+    wetted = 2.0 * math.pi * R * h - exposed          # the cap's zone under the foot
     names, exprs = _term_expressions(
-        terms, {"k": k, "w": w, "s": s, "b": b},
+        terms, psym,
         {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho[0] ** 2,
-         "free_area": meniscus_area + exposed})
+         "free_area": meniscus_area + exposed, "exposed": exposed, "meniscus": meniscus_area,
+         "wetted": wetted})
     c = h - R
     rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * layout.fractions)) ** 2)
     # the middle of each segment's arc (chord middle plus the sagitta kappa l^2 / 8 along
@@ -105,14 +115,16 @@ def meniscus_problem(n: int = 100, terms=None) -> NLP:
     for name in INEQUALITIES:
         ubg[layout.g_blocks[name]] = np.inf
     x = ca.vertcat(rho_free, z_free, phi, h, R, a, dV)
-    p = ca.vertcat(k, w, s, b)
+    p = ca.vertcat(*[psym[name] for name in names_p])
+    areas = ca.Function("meniscus_areas", [x], [exposed, meniscus_area, wetted])
     lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {"phi": math.pi})
     return NLP(
         layout=layout, x=x, p=p, f=sum(exprs[1:], exprs[0]),
         g=ca.vertcat(*[g[name] for name in CONSTRAINTS]),
-        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
+        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=names_p,
         terms=ca.Function("meniscus_terms", [x, p], exprs, ["x", "p"], names),
-        custom_terms=_custom(terms),
+        custom_terms=_custom(terms) and not (split and terms is SPLIT_TERMS),
+        areas=areas,
     )
 
 

@@ -13,15 +13,19 @@ previous meniscus solution of the same mesh (primal and multipliers).
 from __future__ import annotations
 
 import functools
+import math
 import threading
 import time
 
+import numpy as np
+
 from . import meniscus
+from .geometry import SPHERE_VOLUME
 from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options
 from .params import Params
 from .solution import Solution
-from .solver import XECModel, _finish, _param_vector, _solution
-from .terms import model_terms
+from .solver import XECModel, _finish, _param_vector, _solution, solve_tea
+from .terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
 
 
 class MeniscusModel:
@@ -40,14 +44,22 @@ class MeniscusModel:
     """
 
     def __init__(self, n: int = 100, start_n: int = 128, coarse_n: int = 12, *, terms=None,
-                 elastic=None, **options):
+                 elastic=None, split: bool = False, **options):
         meniscus.meniscus_layout(n)        # validates n
         meniscus.meniscus_layout(coarse_n)
         self.n = int(n)
         self.coarse_n = min(int(coarse_n), self.n)
+        self.split = bool(split)
+        if self.split and terms is None:
+            terms = SPLIT_TERMS
         self.terms = model_terms(terms, elastic)
         self.options = options
-        self.start = XECModel(n=start_n, terms=self.terms)
+        # the start is the plain model (no split surfaces: a full profile cannot split them)
+        unsplit = {SPLIT_SURFACE: SURFACE, SPLIT_ADHESION: ADHESION}
+        self.start = XECModel(n=start_n, terms=tuple(unsplit.get(t, t) for t in self.terms))
+
+    def _problem(self, m):
+        return meniscus.meniscus_problem(m, self.terms, self.split)
 
     @functools.cached_property
     def _stages(self) -> list:
@@ -62,17 +74,17 @@ class MeniscusModel:
         # refining stages may take long: a stage that gives up costs a cold solve of the
         # fine mesh, which fails where the foot nearly vanishes (measured)
         warm = merged_options({**COLD_OPTIONS, **WARM_OPTIONS, "max_iter": 400}, self.options)
-        out = [CompiledNLP(meniscus.meniscus_problem(sizes[0], self.terms), cold,
+        out = [CompiledNLP(self._problem(sizes[0]), cold,
                            f"meniscus_cold_{sizes[0]}", "sx")]
-        out += [CompiledNLP(meniscus.meniscus_problem(m, self.terms), warm, f"meniscus_{m}", "sx")
+        out += [CompiledNLP(self._problem(m), warm, f"meniscus_{m}", "sx")
                 for m in sizes[1:]]
         out.append(CompiledNLP(self._cold.nlp, warm, "meniscus_refine", "sx"))
         return out
 
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
-        return CompiledNLP(meniscus.meniscus_problem(self.n, self.terms),
-                           merged_options(COLD_OPTIONS, self.options), "meniscus_cold", "sx")
+        return CompiledNLP(self._problem(self.n), merged_options(COLD_OPTIONS, self.options),
+                           "meniscus_cold", "sx")
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
@@ -118,12 +130,20 @@ class MeniscusModel:
         lam = res["lam_g"][self.nlp.g_blocks["arcs"]]
         return bool(abs(lam).max() > 1e-3)
 
-    def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
-              raise_on_failure: bool = True) -> Solution:
-        """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists)."""
-        params = Params(k=k, w=w, s=s, b=b)
+    def solve(self, k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0,
+              warm_start: Solution | None = None, raise_on_failure: bool = True) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists).
+
+        ``s_gel, w_gel, s_gf`` (see :class:`~xec_nlp.params.Params`) need a model
+        built with ``split=True``.  With them the dry cap (no foot: the TEA model at
+        ``w_gel, s_gel``) competes: the lower of the two is returned and the other
+        named in ``notes``.
+        """
+        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
         if params.incompressible:
             raise ValueError("b = inf: no foot, nothing to mesh; use solve_tea or XECModel")
+        if params.split and not self.split:
+            raise ValueError("s_gel, w_gel or s_gf given: build the model with split=True")
         self._cold, self._warm, self._stages  # build (once) outside the timed region
         t0 = time.perf_counter()
         p = _param_vector(self.nlp, params)
@@ -139,7 +159,54 @@ class MeniscusModel:
                         iterations, profile=meniscus.full_profile(layout, res["x"]))
         sol.method = "meniscus"
         sol.detach_angle = layout.scalar(res["x"], "phi")
+        sol.exposed_area, sol.meniscus_area, sol.wetted_area = (
+            float(v) for v in self.nlp.areas(res["x"]))
+        sol.contact_angle_gel = _gel_angle(sol.profile[: self.n + 1], sol.h, sol.R,
+                                           sol.detach_angle)
+        if self.split:
+            sol = self._against_dry_cap(sol, params)
+        if sol.foot_volume > 0.5 * SPHERE_VOLUME:
+            sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
+                             "volume: a collapsed gel, far outside the small-deformation model "
+                             "(small b with a costly gel surface); do not read it as a prediction")
         return _finish(sol, raise_on_failure)
+
+    def _against_dry_cap(self, sol, params):
+        """The dry cap (no foot) is the TEA model with the gel's tensions."""
+        dry = solve_tea(params.k, params.w_gel, params.s_gel, n_profile=self.n)
+        # a foot can grow from the dry cap's edge only if theta + theta_gel is below the
+        # cap's own contact angle; otherwise the dry cap is a local minimum too
+        dry_stable = params.young_angle + params.gel_angle >= dry.contact_angle_macro
+        if sol.success and sol.energy <= dry.energy:
+            if dry_stable:
+                sol.notes.append(f"the dry cap (no foot) is a local minimum too, at U = "
+                                 f"{dry.energy:.8g} ({dry.energy - sol.energy:.3g} higher)")
+            return sol
+        note = ("no footed state converged" if not sol.success else
+                f"a footed state at U = {sol.energy:.8g} lies above it")
+        if not dry_stable:
+            note += ("; but theta + theta_gel < the dry cap's angle, so a foot should grow: "
+                     "treat this result with suspicion")
+        dry.model, dry.params = "xec", params
+        dry.terms = {"hertz": dry.terms["hertz"], "bulk": 0.0, "surface": dry.terms["surface"],
+                     "adhesion": dry.terms["adhesion"]}
+        dry.notes.append(f"dry cap: no foot (dV = 0); {note}")
+        return dry
+
+
+def _gel_angle(meniscus_profile, h, R, phi):
+    """Angle between the meniscus arriving at the detach point and the cap's surface
+    there (the last segment's chord turned by half its arc's turning)."""
+    from .geometry import vertex_curvatures
+    prof = np.asarray(meniscus_profile)
+    (r1, z1), (r2, z2) = prof[-2], prof[-1]
+    kappa = float(vertex_curvatures(prof[-3:, 0], prof[-3:, 1], end="free")[-1])
+    length = math.hypot(r2 - r1, z2 - z1)
+    chord = math.atan2(z2 - z1, r2 - r1)
+    arriving = chord + 0.5 * kappa * length        # the arc's tangent at its end
+    sphere = math.atan2(math.sin(phi), -math.cos(phi))   # towards the top, along the cap
+    diff = (arriving - sphere + math.pi) % (2 * math.pi) - math.pi
+    return abs(diff)
 
 
 @functools.lru_cache(maxsize=8)

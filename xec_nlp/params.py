@@ -66,12 +66,23 @@ class Params:
         Bulk modulus of the gel network (>= 0, may be ``inf`` for an
         incompressible network, which forbids a fluid foot).  ``None`` means
         ``b = 3 k``, the paper's choice.
+    s_gel, w_gel : float or None, default None
+        Surface tension of the gel and its work of adhesion on the substrate
+        (``None``: equal to ``s`` and ``w``, the paper's assumption).
+    s_gf : float, default 0
+        Interfacial tension between the gel and its own fluid (>= 0).  The split
+        values need the meniscus transcription (:mod:`xec_nlp.meniscus`).  The
+        fluid meets the gel at ``cos(theta_gel) = (s_gel - s_gf) / s``, which must
+        not exceed 1 (else a film would wet the whole cap: outside this model).
     """
 
     k: float
     w: float
     s: float = 1.0
     b: float | None = None
+    s_gel: float | None = None
+    w_gel: float | None = None
+    s_gf: float = 0.0
 
     def __post_init__(self):
         k = _finite("k", self.k)
@@ -96,6 +107,33 @@ class Params:
         object.__setattr__(self, "w", w)
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "b", b)
+        s_gel = s if self.s_gel is None else _finite("s_gel", self.s_gel)
+        w_gel = w if self.w_gel is None else _finite("w_gel", self.w_gel)
+        s_gf = _finite("s_gf", self.s_gf)
+        if s_gel <= 0:
+            raise ValueError(f"gel surface tension s_gel = {s_gel} must be > 0")
+        if w_gel <= 0 or w_gel >= 2 * s_gel:
+            raise ValueError(f"gel adhesion w_gel = {w_gel} must lie in (0, 2 s_gel) = "
+                             f"(0, {2 * s_gel})")
+        if s_gf < 0:
+            raise ValueError(f"gel-fluid tension s_gf = {s_gf} must be >= 0")
+        if s_gel - s_gf > s + 1e-15:
+            raise ValueError(
+                f"s_gel - s_gf = {s_gel - s_gf:g} > s = {s:g}: the fluid would spread over the "
+                "whole cap as a film (cos theta_gel > 1), which this model does not describe")
+        object.__setattr__(self, "s_gel", s_gel)
+        object.__setattr__(self, "w_gel", w_gel)
+        object.__setattr__(self, "s_gf", s_gf)
+
+    @property
+    def split(self) -> bool:
+        """True when the gel's surface values differ from the fluid's (or ``s_gf > 0``)."""
+        return self.s_gel != self.s or self.w_gel != self.w or self.s_gf != 0.0
+
+    @property
+    def gel_angle(self) -> float:
+        """Angle [rad] at which the fluid meets the gel, ``cos = (s_gel - s_gf) / s``."""
+        return math.acos(min(1.0, (self.s_gel - self.s_gf) / self.s))
 
     @property
     def incompressible(self) -> bool:
@@ -112,7 +150,8 @@ class Params:
         return [self.k, self.w, self.s, self.b]
 
     @classmethod
-    def from_physical(cls, *, R0, gamma, W, K=None, E=None, nu=None, B=None) -> "Params":
+    def from_physical(cls, *, R0, gamma, W, K=None, E=None, nu=None, B=None, gamma_gel=None,
+                      W_gel=None, gamma_gf=0.0) -> "Params":
         """Build dimensionless parameters from physical ones (SI units).
 
         Parameters
@@ -131,6 +170,9 @@ class Params:
             Poisson ratio; sets ``B`` by the paper's formula when ``B`` is not given.
         B : float, optional
             Bulk modulus [Pa]; default from ``nu``, else ``3 K``.
+        gamma_gel, W_gel, gamma_gf : float, optional
+            Gel surface tension, gel work of adhesion and gel-fluid tension [N/m]
+            (default: ``gamma``, ``W`` and 0).
         """
         R0 = _finite("R0", R0)
         gamma = _finite("gamma", gamma)
@@ -153,7 +195,10 @@ class Params:
         if B is None:
             B = K * (b_over_k_from_poisson(nu) if nu is not None else DEFAULT_B_OVER_K)
         kappa = gamma / R0
-        return cls(k=K / kappa, w=W / gamma, s=1.0, b=_finite("B", B, allow_inf=True) / kappa)
+        return cls(k=K / kappa, w=W / gamma, s=1.0, b=_finite("B", B, allow_inf=True) / kappa,
+                   s_gel=None if gamma_gel is None else _finite("gamma_gel", gamma_gel) / gamma,
+                   w_gel=None if W_gel is None else _finite("W_gel", W_gel) / gamma,
+                   s_gf=_finite("gamma_gf", gamma_gf) / gamma)
 
 
 @dataclass(frozen=True)

@@ -169,9 +169,11 @@ class NLP:
     hessian_split: tuple | None = None
     #: True when the energy terms are not the paper's (:mod:`xec_nlp.terms`)
     custom_terms: bool = False
+    #: ``x -> (exposed, meniscus, wetted)`` areas (meniscus transcription only)
+    areas: ca.Function | None = None
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
-        if name in ("layout", "_derivatives", "hessian_split"):
+        if name in ("layout", "_derivatives", "hessian_split", "areas"):
             raise AttributeError(name)
         return getattr(self.layout, name)
 

@@ -61,8 +61,8 @@ def _shooting(tol: float):
     integ = ca.integrator("meniscus", "cvodes", {"x": state, "p": ca.vertcat(P, sig), "ode": rhs},
                           0.0, 1.0, {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
     unknown = ca.MX.sym("u", 3)          # rho0, P, sigma_T
-    cap = ca.MX.sym("cap", 3)            # h, R, theta_Young
-    h, R, theta = cap[0], cap[1], cap[2]
+    cap = ca.MX.sym("cap", 4)            # h, R, theta_Young, theta_gel
+    h, R, theta, theta_gel = cap[0], cap[1], cap[2], cap[3]
     x0 = ca.vertcat(unknown[0], 0.0, math.pi - theta, 0.0, 0.0)
     end = integ(x0=x0, p=unknown[1:])["xf"]
     rT, zT, phiT, areaT, volT = (end[i] for i in range(5))
@@ -71,7 +71,8 @@ def _shooting(tol: float):
     volume = volT + top**2 * (3 * R - top) / 3.0  # total volume over pi
     residual = ca.vertcat(
         (rT**2 + (zT - c) ** 2 - R**2) / R,
-        (rT * ca.cos(phiT) + (zT - c) * ca.sin(phiT)) / R,
+        # arriving at the cap at theta_gel (0: tangent), heading into it
+        (rT * ca.cos(phiT) + (zT - c) * ca.sin(phiT)) / R + ca.sin(theta_gel),
         volume - 4.0 / 3.0,
     )
     G = ca.Function("G", [unknown, cap], [residual])
@@ -85,20 +86,23 @@ def _evaluator(tol: float) -> ca.Function:
     """(h R, meniscus guess, k w s b theta) -> energy, gradient, Hessian in (h, R),
     meniscus unknowns, foot volume, tangent height and the four terms."""
     rf, shape = _shooting(tol)
-    hr, guess, par = ca.MX.sym("hr", 2), ca.MX.sym("guess", 3), ca.MX.sym("par", 5)
+    hr, guess, par = ca.MX.sym("hr", 2), ca.MX.sym("guess", 3), ca.MX.sym("par", 9)
     h, R = hr[0], hr[1]
-    k, w, s, b, theta = (par[i] for i in range(5))
-    cap = ca.vertcat(h, R, theta)
+    k, w, s, b, theta, s_gel, w_gel, s_gf, theta_gel = (par[i] for i in range(9))
+    cap = ca.vertcat(h, R, theta, theta_gel)
     u = rf(guess, cap)
     area, zT, top = shape(u, cap)
     rho0_sq = u[0] ** 2
     a_sq = 2 * R * h - h**2
     dV = 4.0 * math.pi / 3.0 - math.pi * h**2 * (3 * R - h) / 3.0
+    exposed = 2 * math.pi * R * top                 # the cap above the detach point
+    wetted = 2 * math.pi * R * h - exposed          # the cap under the foot
     terms = [
         k / 15.0 * a_sq**2.5,
         b / (2 * 4.0 * math.pi / 3.0) * dV**2,
-        s * math.pi * (rho0_sq + 2 * area + 2 * R * top - 4.0),
-        -w * math.pi * rho0_sq,
+        s_gel * exposed + s * 2 * math.pi * area + s_gf * wetted + s_gel * math.pi * a_sq
+        + s * math.pi * (rho0_sq - a_sq) - 4.0 * math.pi * s_gel,
+        -w_gel * math.pi * a_sq - w * math.pi * (rho0_sq - a_sq),
     ]
     total = terms[0] + terms[1] + terms[2] + terms[3]
     hess, grad = ca.hessian(total, hr)
@@ -106,16 +110,20 @@ def _evaluator(tol: float) -> ca.Function:
                        [total, grad, hess, u, dV, zT] + terms)
 
 
-def solve_reference(k, w, s=1.0, b=None, *, start=None, tol=1e-12, gtol=1e-8,
-                    max_newton=50) -> ReferenceSolution:
+def solve_reference(k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, start=None,
+                    tol=1e-12, gtol=1e-8, max_newton=50) -> ReferenceSolution:
     """Continuum XEC equilibrium by meniscus shooting (see module docs).
 
     Parameters
     ----------
     k, w, s, b : float
         Parameters as in :func:`xec_nlp.solve_xec` (``b`` finite).
+    s_gel, w_gel, s_gf : float, optional
+        Split gel / fluid surfaces (see :class:`~xec_nlp.params.Params`): the
+        meniscus then leaves the cap at ``theta_gel`` instead of tangentially.
     start : Solution, optional
-        An XEC solution to start from; default: ``solve_xec(..., n=64)``.
+        An XEC solution to start from; default: ``solve_xec(..., n=64)`` (for a
+        split model, the meniscus method at n = 50).
     tol : float
         Integrator tolerance.
     gtol : float
@@ -123,14 +131,21 @@ def solve_reference(k, w, s=1.0, b=None, *, start=None, tol=1e-12, gtol=1e-8,
     max_newton : int
         Newton steps allowed on ``(h, R)``.
     """
-    params = Params(k=k, w=w, s=s, b=b)
+    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
     if params.incompressible:
         raise ValueError("the reference method needs a finite b (b = inf has no foot)")
-    if start is None:
+    if start is None and params.split:
+        from .meniscus_model import MeniscusModel
+        start = MeniscusModel(n=50, split=True).solve(k, w, s, params.b, s_gel=params.s_gel,
+                                                      w_gel=params.w_gel, s_gf=params.s_gf)
+        if start.foot_volume == 0:
+            raise ValueError("no foot at these parameters (the dry cap wins): nothing to shoot")
+    elif start is None:
         from .solver import solve_xec
         start = solve_xec(k, w, s, params.b, n=64)
     guess = np.asarray(_meniscus_guess(start), dtype=float)
-    par = [params.k, params.w, params.s, params.b, params.young_angle]
+    par = [params.k, params.w, params.s, params.b, params.young_angle, params.s_gel,
+           params.w_gel, params.s_gf, params.gel_angle]
     ev = _evaluator(float(tol))
 
     def evaluate(hr, guess):

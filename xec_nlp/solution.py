@@ -100,6 +100,15 @@ class Solution:
     #: polar angle [rad] from the top of the cap's sphere where the meniscus leaves
     #: it (meniscus method only; NaN otherwise)
     detach_angle: float = math.nan
+    #: angle [rad] between the meniscus and the cap where they meet (0: tangent);
+    #: the areas [R0^2] of the cap above the detach point, of the meniscus and of
+    #: the cap under the foot (meniscus method only; NaN otherwise)
+    contact_angle_gel: float = math.nan
+    exposed_area: float = math.nan
+    meniscus_area: float = math.nan
+    wetted_area: float = math.nan
+    #: what the solver wants the reader to know (another minimum, a dry cap, ...)
+    notes: list = field(default_factory=list)
 
     # scipy.optimize.OptimizeResult-style aliases
     @property

@@ -339,7 +339,7 @@ def solve_tea(k, w, s=1.0, *, n_profile=200, raise_on_failure=True) -> Solution:
 
 
 def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, method="profile",
-              raise_on_failure=True, **options) -> Solution:
+              s_gel=None, w_gel=None, s_gf=0.0, raise_on_failure=True, **options) -> Solution:
     """Equilibrium of the XEC model.
 
     Parameters
@@ -360,6 +360,11 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
         ``"meniscus"``: only the foot meshed, the detach point a variable
         (:mod:`xec_nlp.meniscus`; ``n`` is then the meniscus's segments, and far
         fewer reach a given accuracy, see the README).
+    s_gel, w_gel, s_gf : float, optional
+        Gel surface tension, gel adhesion and gel-fluid tension (default ``s``,
+        ``w``, 0: the paper's model).  Other values need the meniscus method,
+        which is then used whatever ``method`` says; the dry cap competes (see
+        :meth:`xec_nlp.meniscus_model.MeniscusModel.solve`).
     raise_on_failure : bool
         Raise :class:`SolverError` when IPOPT fails (default), else return the
         last iterate with ``success=False``.
@@ -367,11 +372,21 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
         IPOPT options (for example ``tol=1e-8``).  Models are cached per
         ``(n, grading, method, options)``, so repeated calls do not rebuild.
     """
+    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+    if params.split:
+        if method not in ("profile", "meniscus"):
+            raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
+        if params.incompressible:
+            raise ValueError("split gel / fluid surfaces with b = inf: there is no fluid foot; "
+                             "the answer is solve_tea(k, w_gel, s_gel)")
+        from .meniscus_model import cached_meniscus_model
+        model = cached_meniscus_model(n, split=True, **options)
+        return model.solve(k, w, s, b, s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
+                           warm_start=warm_start, raise_on_failure=raise_on_failure)
     if method == "meniscus":
         from .meniscus_model import cached_meniscus_model
         if grading:
             raise ValueError("grading applies to the profile method only")
-        params = Params(k=k, w=w, s=s, b=b)
         if params.incompressible:    # no foot: nothing to mesh, the TEA answer
             return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
                                                              raise_on_failure=raise_on_failure)

@@ -11,6 +11,9 @@ transcription it builds.  The quantities a transcription provides:
 ``dV``          foot volume [R0^3] (0 for TEA)
 ``rho0_sq``     squared radius of the whole wetted disc [R0^2]
 ``free_area``   area of the free surface (foot and exposed cap) [R0^2]
+``exposed``     area of the cap above the detach point [R0^2] (meniscus only)
+``meniscus``    area of the meniscus, the foot's free surface [R0^2] (meniscus only)
+``wetted``      area of the cap under the foot [R0^2] (meniscus only)
 ==============  ===============================================================
 
 The default model is :data:`DEFAULT_TERMS` (the paper's four terms, the
@@ -25,13 +28,14 @@ name ``"hertz"`` whatever its law, so tables keep their columns.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 from . import energy
 
-QUANTITIES = ("a", "h", "R", "dV", "rho0_sq", "free_area")
-PARAMETERS = ("k", "w", "s", "b")
+QUANTITIES = ("a", "h", "R", "dV", "rho0_sq", "free_area", "exposed", "meniscus", "wetted")
+PARAMETERS = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf")
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,6 +82,30 @@ SURFACE = Term("surface", ("s",), ("free_area", "rho0_sq"),
 ADHESION = Term("adhesion", ("w",), ("rho0_sq",), lambda p, q: energy.adhesion(p["w"], q["rho0_sq"]))
 #: the paper's model
 DEFAULT_TERMS = (HERTZ, BULK, SURFACE, ADHESION)
+
+
+def _split_surface(p, q):
+    a_sq = q["a"] ** 2
+    return (p["s_gel"] * q["exposed"] + p["s"] * q["meniscus"] + p["s_gf"] * q["wetted"]
+            + p["s_gel"] * math.pi * a_sq + p["s"] * math.pi * (q["rho0_sq"] - a_sq)
+            - 4.0 * math.pi * p["s_gel"])
+
+
+def _split_adhesion(p, q):
+    a_sq = q["a"] ** 2
+    return -p["w_gel"] * math.pi * a_sq - p["w"] * math.pi * (q["rho0_sq"] - a_sq)
+
+
+#: surface energy with the gel's and the fluid's tensions apart: ``s_gel`` on the
+#: exposed cap and the gel-substrate disc, ``s`` on the meniscus and the
+#: fluid-substrate ring, ``s_gf`` on the wetted cap, minus the undeformed gel's
+SPLIT_SURFACE = Term("surface", ("s", "s_gel", "s_gf"),
+                     ("a", "rho0_sq", "exposed", "meniscus", "wetted"), _split_surface)
+#: adhesion split between the gel disc (``w_gel``) and the fluid ring (``w``)
+SPLIT_ADHESION = Term("adhesion", ("w", "w_gel"), ("a", "rho0_sq"), _split_adhesion)
+#: the model with distinct gel and fluid surfaces (issue 12); needs the meniscus
+#: transcription; with ``s_gel = s, w_gel = w, s_gf = 0`` it is the paper's
+SPLIT_TERMS = (HERTZ, BULK, SPLIT_SURFACE, SPLIT_ADHESION)
 
 
 def elastic_law(law) -> Term:

@@ -61,6 +61,16 @@ def parser():
     g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
                    help="profile: the whole free surface meshed; meniscus: only the foot "
                         "meshed (n then counts its segments; 50 reach 1e-9 at k >= 1)")
+    g = p.add_argument_group("distinct gel and fluid surfaces (meniscus method; default: the "
+                             "paper's, s_gel = s, w_gel = w, s_gf = 0)")
+    g.add_argument("--s-gel", type=float, help="gel surface tension / gamma, > 0")
+    g.add_argument("--w-gel", type=float, help="gel work of adhesion / gamma, 0 < w_gel < 2 s_gel")
+    g.add_argument("--s-gf", type=float, help="gel-fluid interfacial tension / gamma, >= 0; "
+                                              "s_gel - s_gf <= s")
+    g.add_argument("--gamma-gel", type=float, metavar="N_PER_M", help="gel surface tension [N/m]")
+    g.add_argument("--W-gel", type=float, metavar="N_PER_M", help="gel work of adhesion [N/m]")
+    g.add_argument("--gamma-gf", type=float, metavar="N_PER_M",
+                   help="gel-fluid interfacial tension [N/m]")
     add_physical_options(p, many=False)
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print JSON (parameters, solution, SI, "
@@ -105,7 +115,23 @@ def resolve(args):
         b = DEFAULT_B_OVER_K * k
     if args.n < 8:
         raise ValueError(f"--n = {args.n} must be an integer >= 8 (XEC profile segments)")
-    return Params(k=k, w=w, s=s, b=math.inf if args.model == "tea" else b), scale
+    split = {}
+    for dim, si, key in (("s_gel", "gamma_gel", "s_gel"), ("w_gel", "W_gel", "w_gel"),
+                         ("s_gf", "gamma_gf", "s_gf")):
+        d, v = getattr(args, dim), getattr(args, si)
+        if d is not None and v is not None:
+            raise ValueError(f"--{dim.replace('_', '-')} and --{si.replace('_', '-')} both set "
+                             f"{key}: give one")
+        if v is not None:
+            if scale is None:
+                raise ValueError(f"--{si.replace('_', '-')} [N/m] needs --R0 and --gamma")
+            d = finite(f"--{si.replace('_', '-')}", v, low=0, low_open=key != "s_gf",
+                       unit=" N/m") / gamma
+        if d is not None:
+            split[key] = float(d)
+    if split and args.model == "tea":
+        raise ValueError("the gel/fluid split needs the XEC model (the dry cap is its TEA limit)")
+    return Params(k=k, w=w, s=s, b=math.inf if args.model == "tea" else b, **split), scale
 
 
 def _jsonable(value):
@@ -117,10 +143,15 @@ def _jsonable(value):
 def report(sol, scale) -> dict:
     """Everything ``xec-solve`` prints, as one dict (what ``--json`` writes)."""
     p = sol.params
-    out = {"model": sol.model, "params": {name: _jsonable(getattr(p, name)) for name in "kwsb"},
+    names = ("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if p.split else ())
+    out = {"model": sol.model, "params": {name: _jsonable(getattr(p, name)) for name in names},
+           "method": sol.method, "notes": list(sol.notes),
            "n": sol.n, "solution": {key: _jsonable(v) for key, v in sol.as_row().items()
                                     if key not in ("model", "k", "w", "s", "b", "n")},
            "units": {q[0]: q[2] for q in QUANTITIES},
+           "meniscus": {name: _jsonable(float(getattr(sol, name))) for name in
+                        ("contact_angle_gel", "detach_angle", "exposed_area", "meniscus_area",
+                         "wetted_area")},
            "profile": sol.profile.tolist()}
     if scale is not None:
         out["si"] = {key: _jsonable(v) for key, v in sol.physical_row(*scale).items()}
@@ -141,6 +172,12 @@ def table(sol, scale) -> str:
         if si:
             line += f" {si[si_key]:.6g} | {si_unit} |" if si_key else " | |"
         lines.append(line)
+    if math.isfinite(sol.contact_angle_gel):      # the meniscus method: where foot meets gel
+        pad = " | |" if si else ""
+        lines.append(f"| contact angle, fluid on gel | {math.degrees(sol.contact_angle_gel):.8g} "
+                     f"| deg |{pad}")
+        lines.append(f"| detach angle (from the top) | {math.degrees(sol.detach_angle):.8g} "
+                     f"| deg |{pad}")
     if si:
         lines.append(f"| K = k gamma/R0 | {p.k:.6g} | - | {si['K_Pa']:.6g} | Pa |")
         lines.append(f"| W = w gamma | {p.w:.6g} | - | {si['W_N_per_m']:.6g} | N/m |")
@@ -160,8 +197,11 @@ def main(argv=None) -> int:
         sol = solve_tea(params.k, params.w, params.s, n_profile=args.n, raise_on_failure=False)
     else:
         sol = solve_xec(params.k, params.w, params.s, params.b, n=args.n, method=args.method,
+                        s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
                         raise_on_failure=False)
     print(json.dumps(report(sol, scale), indent=1) if args.json else table(sol, scale))
+    for note in sol.notes:
+        print(f"{PROG}: note: {note}", file=sys.stderr)
     if args.plot:
         import matplotlib
         matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))

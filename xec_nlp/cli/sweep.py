@@ -39,6 +39,8 @@ DESCRIPTION = (
     "profiles_index.csv (every profile; read them with xec_nlp.load_profiles), and PNG figures "
     "against the varied parameter.")
 
+#: the parameters this command sweeps (the split gel / fluid ones: not yet, see README)
+SWEPT = ("k", "w", "s", "b")
 #: (min, max, count) of a parameter's range when it is varied without values
 RANGE_DEFAULTS = {"k": (0.1, 200.0, 40), "w": (1.0, 1.95, 20), "s": (1.0, 2.0, 11),
                   "b": (0.1, 1000.0, 21)}
@@ -49,7 +51,7 @@ FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
 
 def parser():
     p = Parser(prog=PROG, description=DESCRIPTION)
-    p.add_argument("--vary", action="append", choices=tuple(VARIABLES),
+    p.add_argument("--vary", action="append", choices=SWEPT,
                    help="parameter walked by continuation (default k); give it twice for a 2-D "
                         "grid (--vary k --vary w): rows along the first, one per value of the "
                         "second")
@@ -105,7 +107,7 @@ class Plan:
     @property
     def across(self) -> list:
         """Parameters with several values besides ``along``: the rows of the grid."""
-        return [name for name in VARIABLES if name != self.along and self.values[name] is not None
+        return [name for name in SWEPT if name != self.along and self.values[name] is not None
                 and len(self.values[name]) > 1]
 
     def rows(self):
@@ -208,7 +210,7 @@ def plan(args) -> Plan:
                          "ones for a grid")
     scale = physical_scale(args)
     physical = _physical_values(args, scale)
-    values = {name: _values(args, name, name in vary, physical) for name in VARIABLES}
+    values = {name: _values(args, name, name in vary, physical) for name in SWEPT}
     if values["b"] is not None and (args.b_over_k is not None or args.nu is not None):
         raise ValueError("b is given (--b/--B): drop --b-over-k and --nu, which set b = (b/k) k")
     if args.nu is not None:
@@ -253,7 +255,7 @@ def plan(args) -> Plan:
 
 def point_key(model, params) -> tuple:
     """Identity of a point in ``sweep.csv`` (what ``--resume`` skips)."""
-    return (model,) + tuple(float(f"{getattr(params, name):.12g}") for name in VARIABLES)
+    return (model,) + tuple(float(f"{getattr(params, name):.12g}") for name in SWEPT)
 
 
 def _done_keys(path, fields):
