@@ -127,3 +127,22 @@ def test_split_terms_gradient_and_hessian_against_finite_differences():
         assert g0[i] == pytest.approx(fd, rel=1e-6, abs=1e-7), i
         fd_h = (np.asarray(grad(x + e, p)).ravel() - np.asarray(grad(x - e, p)).ravel()) / (2 * eps)
         assert np.allclose(H[:, i], fd_h, rtol=1e-5, atol=1e-6), i
+
+
+def test_sensitivities_with_respect_to_the_split_parameters():
+    """landscape.sensitivity(sol, model) on a split solution: dh/dp and dU/dp for
+    s_gel, w_gel, s_gf (and k) against central differences of re-solves."""
+    from xec_nlp.landscape import sensitivity
+    model = MeniscusModel(n=60, split=True)
+    base = {"k": 3.0, "s_gel": 1.05, "w_gel": 1.9, "s_gf": 0.1}
+
+    def solve(**change):
+        p = {**base, **change}
+        return model.solve(p.pop("k"), 1.9, b=9.0, **p)
+
+    sens = sensitivity(solve(), model)
+    d = 1e-5
+    for name in ("s_gf", "s_gel", "w_gel", "k"):
+        a, b = solve(**{name: base[name] + d}), solve(**{name: base[name] - d})
+        assert sens["h"][name] == pytest.approx((a.h - b.h) / (2 * d), rel=1e-5, abs=1e-8), name
+        assert sens["energy"][name] == pytest.approx((a.energy - b.energy) / (2 * d), rel=1e-6), name
