@@ -78,8 +78,8 @@ def test_dry_cap_when_theta_plus_theta_gel_exceeds_the_cap_angle():
 
 
 def test_collapsed_gel_is_flagged():
-    sol = xec_nlp.solve_xec(0.3, 1.9, s_gel=1.2, s_gf=0.25, n=50)
-    assert sol.foot_volume > 0.5 * 4 * math.pi / 3
+    sol = xec_nlp.solve_xec(0.3, 1.9, w_gel=1.7, n=50)
+    assert sol.success and sol.a > 0.5 and sol.foot_volume > 0.5 * 4 * math.pi / 3
     assert any("collapsed gel" in note for note in sol.notes)
 
 
@@ -146,3 +146,13 @@ def test_sensitivities_with_respect_to_the_split_parameters():
         a, b = solve(**{name: base[name] + d}), solve(**{name: base[name] - d})
         assert sens["h"][name] == pytest.approx((a.h - b.h) / (2 * d), rel=1e-5, abs=1e-8), name
         assert sens["energy"][name] == pytest.approx((a.energy - b.energy) / (2 * d), rel=1e-6), name
+
+
+def test_lift_off_is_an_error_not_a_number():
+    from xec_nlp.meniscus_model import GelLiftOffError
+    with pytest.raises(GelLiftOffError, match="lifts off"):
+        xec_nlp.solve_xec(3.0, 1.9, w_gel=0.5, n=50)
+    sol = xec_nlp.solve_xec(3.0, 1.9, w_gel=0.5, n=50, raise_on_failure=False)
+    assert not sol.success and sol.status == "Gel_Lift_Off" and sol.a < 1e-3
+    held = xec_nlp.solve_xec(3.0, 1.9, w_gel=1.3, n=50)       # a weaker gel adhesion that holds
+    assert held.success and held.a > 0.5

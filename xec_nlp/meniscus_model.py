@@ -28,6 +28,26 @@ from .solver import XECModel, _finish, _param_vector, _solution, solve_tea
 from .terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
 
 
+#: cap contact radius [R0] below which a split-surface solution counts as lifted off
+LIFT_OFF = 1e-3
+
+
+class GelLiftOffError(ValueError):
+    """The gel lifts off the substrate (``a -> 0``): no equilibrium inside the model.
+
+    ``.solution`` is the last state (``success=False``, status ``"Gel_Lift_Off"``).
+    """
+
+    def __init__(self, solution):
+        self.solution = solution
+        p = solution.params
+        super().__init__(f"at k={p.k:g}, w={p.w:g}, w_gel={p.w_gel:g}, s_gel={p.s_gel:g}, "
+                         f"s_gf={p.s_gf:g} the gel lifts off the substrate (a = {solution.a:.2g} "
+                         "R0): the fluid takes the substrate and the gel would float in its own "
+                         "drop; there is no equilibrium inside this model (pass "
+                         "raise_on_failure=False for the last state)")
+
+
 class MeniscusModel:
     """The XEC model with ``n`` segments on the meniscus only.
 
@@ -165,6 +185,15 @@ class MeniscusModel:
                                            sol.detach_angle)
         if self.split:
             sol = self._against_dry_cap(sol, params)
+        if self.split and sol.foot_volume > 0 and sol.a < LIFT_OFF:
+            # the gel is lifting off (a -> 0): a gel ball inside its own drop, no
+            # equilibrium inside this model; not a number to report
+            sol.success, sol.status = False, "Gel_Lift_Off"
+            sol.notes.append(f"the gel lifts off the substrate (contact radius a = {sol.a:.2g} R0 "
+                             "-> 0): no equilibrium inside this model")
+            if raise_on_failure:
+                raise GelLiftOffError(sol)
+            return sol
         if sol.foot_volume > 0.5 * SPHERE_VOLUME:
             sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
                              "volume: a collapsed gel, far outside the small-deformation model "
