@@ -23,6 +23,7 @@ from .continuation import Sweep, continuation, grid as continuation_grid  # noqa
 from .landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
 from .bands import energy_band
 from .store import ProfileStore, load_profiles
+from .meniscus_model import GelLiftOffError, MeniscusModel
 from .measure import (build_library, edges_from_image, fit_image, fit_population, fit_profile,
                       level_edge)
 
@@ -33,5 +34,6 @@ __all__ = [
     "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "continuation_grid", "Sweep",
     "reduced_hessian", "sensitivity", "DegenerateActiveSetError", "energy_band",
     "build_library", "fit_profile", "fit_image", "edges_from_image", "fit_population",
-    "level_edge", "ProfileStore", "load_profiles", "__version__",
+    "level_edge", "ProfileStore", "load_profiles", "MeniscusModel", "GelLiftOffError",
+    "__version__",
 ]

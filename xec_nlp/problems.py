@@ -53,6 +53,7 @@ import casadi as ca
 import numpy as np
 
 from . import geometry
+from .terms import assemble as _term_expressions, is_custom as _custom
 from .geometry import SPHERE_VOLUME
 
 MIN_SEGMENTS = 8
@@ -262,29 +263,6 @@ def tea_problem(n_profile: int = 200, terms=None) -> NLP:
         terms=ca.Function("tea_terms", [x, p], exprs, ["x", "p"], names),
         custom_terms=_custom(terms),
     )
-
-
-def _custom(terms) -> bool:
-    from .terms import is_default, model_terms
-    return not is_default(model_terms(terms))
-
-
-def _term_expressions(terms, params, quantities, skip_foot=False):
-    """Names and expressions of a model's terms (see :mod:`xec_nlp.terms`)."""
-    from .terms import model_terms
-    names, exprs = [], []
-    for term in model_terms(terms):
-        missing = [name for name in term.params if name not in params]
-        if skip_foot and "dV" in term.needs:
-            expr = ca.SX(0.0)                     # no foot: the term vanishes
-        elif missing:
-            raise ValueError(f"term {term.name!r} needs parameters {missing}, which this "
-                             f"problem does not have ({tuple(params)})")
-        else:
-            expr = term(params, quantities)
-        names.append(term.name)
-        exprs.append(ca.SX(expr))
-    return names, exprs
 
 
 def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:

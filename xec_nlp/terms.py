@@ -1,4 +1,4 @@
-"""Energy terms as parts a problem assembles.  Room: *problem* (the energy side).
+"""Energy terms as parts a problem assembles.  Room: *problem* (the energy side; CasADi expressions, never a solver).
 
 A :class:`Term` declares the parameters it reads (names in ``p``: ``k, w, s,
 b``), the geometric quantities it needs from a transcription and its
@@ -31,6 +31,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from typing import Callable
+
+import casadi as ca
 
 from . import energy
 
@@ -141,3 +143,31 @@ def model_terms(terms=None, elastic=None) -> tuple:
 def is_default(terms) -> bool:
     """True for the paper's four terms (what the closed-form TEA solves)."""
     return tuple(terms) == DEFAULT_TERMS
+
+
+def is_custom(terms) -> bool:
+    """True unless ``terms`` (``None`` for the default) are the paper's four."""
+    return not is_default(model_terms(terms))
+
+
+def assemble(terms, params: dict, quantities: dict, skip_foot: bool = False):
+    """Names and CasADi expressions of a model's terms over a transcription's
+    ``params`` and ``quantities`` (``skip_foot``: a problem without a foot, whose
+    terms that need ``dV`` vanish).  A term needing a parameter or quantity the
+    problem does not have is a ValueError."""
+    names, exprs = [], []
+    for term in model_terms(terms):
+        missing = [name for name in term.params if name not in params]
+        absent = [name for name in term.needs if name not in quantities]
+        if skip_foot and "dV" in term.needs:
+            expr = ca.SX(0.0)                     # no foot: the term vanishes
+        elif missing or absent:
+            raise ValueError(f"term {term.name!r} needs parameters or quantities "
+                             f"{missing + absent}, which this problem does not have "
+                             f"(parameters {tuple(params)}; quantities {tuple(quantities)}): "
+                             "the split surfaces need the meniscus method")
+        else:
+            expr = term(params, quantities)
+        names.append(term.name)
+        exprs.append(ca.SX(expr))
+    return names, exprs
