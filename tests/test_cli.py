@@ -240,3 +240,24 @@ def test_meniscus_method_from_the_shell(tmp_path):
     assert len(rows) == 3 and all(r["success"] == "True" for r in rows)
     bad = run("sweep", "--method", "meniscus", "--b-over-k", "inf", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "--method meniscus" in bad.stderr
+
+
+def test_split_surfaces_from_the_shell(tmp_path):
+    out = tmp_path / "split"
+    done = run("sweep", "--vary", "s_gf", "--k", 3, "--w", 1.9, "--s-gf", 0.0, 0.1, 0.2, "--n", 40,
+               "--no-figures", "--quiet", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "meniscus method" in done.stderr
+    rows = read_rows(out / "sweep.csv")
+    assert sorted(float(r["s_gf"]) for r in rows) == [0.0, 0.1, 0.2]
+    for r in rows:
+        sol = xec_nlp.solve_xec(3.0, 1.9, n=40, s_gf=float(r["s_gf"]), method="meniscus")
+        assert float(r["energy"]) == pytest.approx(sol.energy, abs=1e-9)
+    si = run("sweep", "--R0", 2e-5, "--gamma", 0.02, "--W", 0.038, "--K", 3000, "--gamma-gf", 0.002,
+             "--n", 30, "--no-figures", "--quiet", "--out", tmp_path / "si")
+    assert si.returncode == 0, si.stderr
+    assert float(read_rows(tmp_path / "si" / "sweep.csv")[0]["s_gf"]) == pytest.approx(0.1)
+    bad = run("sweep", "--s-gel", 1.3, "--s-gf", 0.1, "--k", 1, "--out", tmp_path / "x")
+    assert bad.returncode == 2 and "film" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    one = run("solve", "--k", 3, "--s-gf", 0.1, "--n", 40, "--json")
+    assert json.loads(one.stdout)["params"]["s_gf"] == 0.1

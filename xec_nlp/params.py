@@ -70,7 +70,7 @@ class Params:
         Surface tension of the gel and its work of adhesion on the substrate
         (``None``: equal to ``s`` and ``w``, the paper's assumption).
     s_gf : float, default 0
-        Interfacial tension between the gel and its own fluid (>= 0).  The split
+        Interfacial tension between the gel and its own fluid (>= 0; ``None``: 0).  The split
         values need the meniscus transcription (:mod:`xec_nlp.meniscus`).  The
         fluid meets the gel at ``cos(theta_gel) = (s_gel - s_gf) / s``, which must
         not exceed 1 (else a film would wet the whole cap: outside this model).
@@ -109,7 +109,7 @@ class Params:
         object.__setattr__(self, "b", b)
         s_gel = s if self.s_gel is None else _finite("s_gel", self.s_gel)
         w_gel = w if self.w_gel is None else _finite("w_gel", self.w_gel)
-        s_gf = _finite("s_gf", self.s_gf)
+        s_gf = 0.0 if self.s_gf is None else _finite("s_gf", self.s_gf)
         if s_gel <= 0:
             raise ValueError(f"gel surface tension s_gel = {s_gel} must be > 0")
         if w_gel <= 0 or w_gel >= 2 * s_gel:

@@ -18,7 +18,10 @@ TERM_STYLE = {"hertz": "tab:red", "bulk": "tab:purple", "surface": "tab:blue",
 
 #: axis labels of the parameters a sweep can vary, and whether they are drawn in log scale
 PARAM_AXES = {"k": ("k = K R0 / gamma", True), "w": ("w = W / gamma", False),
-              "s": ("s (surface tension / gamma)", True), "b": ("b = B R0 / gamma", True)}
+              "s": ("s (surface tension / gamma)", True), "b": ("b = B R0 / gamma", True),
+              "s_gel": ("s_gel (gel surface tension / gamma)", False),
+              "w_gel": ("w_gel (gel adhesion / gamma)", False),
+              "s_gf": ("s_gf (gel-fluid tension / gamma)", False)}
 
 
 def _sorted(table, x="k"):

@@ -17,7 +17,8 @@ from .params import Params, Units
 
 # columns of a table row, in order (see Solution.as_row)
 ROW_FIELDS = (
-    "model", "k", "w", "s", "b", "n", "h", "R", "a", "contact_radius", "foot_volume",
+    "model", "k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "n", "h", "R", "a", "contact_radius",
+    "foot_volume",
     "hertz", "bulk", "surface", "adhesion", "energy", "contact_angle_macro",
     "contact_angle_micro", "laplace_pressure", "iterations", "wall_time", "success", "status",
 )
@@ -135,7 +136,8 @@ class Solution:
         """A flat dict with the columns of :data:`ROW_FIELDS` (angles in degrees; a term
         the model does not have is 0, terms beyond the paper's four are left out)."""
         p = self.params
-        row = {"model": self.model, "k": p.k, "w": p.w, "s": p.s, "b": p.b, "n": self.n,
+        row = {"model": self.model, "k": p.k, "w": p.w, "s": p.s, "b": p.b, "s_gel": p.s_gel,
+               "w_gel": p.w_gel, "s_gf": p.s_gf, "n": self.n,
                "h": self.h, "R": self.R, "a": self.a, "contact_radius": self.contact_radius,
                "foot_volume": self.foot_volume, "hertz": 0.0, "bulk": 0.0, "surface": 0.0,
                "adhesion": 0.0, **self.terms, "energy": self.energy,

@@ -72,8 +72,9 @@ def add_physical_options(parser, many: bool):
 
 def physical_scale(args):
     """``(R0, gamma)`` from the SI options, or ``None`` when none is given."""
-    si = [args.W, args.K, args.E, args.B] + [getattr(args, name, None)
-                                              for name in ("K_range", "E_range")]
+    si = [args.W, args.K, args.E, args.B] + [getattr(args, name, None) for name in
+                                              ("K_range", "E_range", "gamma_gel", "W_gel",
+                                               "gamma_gf")]
     if args.R0 is None and args.gamma is None:
         if any(v is not None for v in si):
             raise ValueError("SI options (--W --K --E --B ...) need --R0 [m] and --gamma [N/m]")

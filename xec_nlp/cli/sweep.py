@@ -39,14 +39,29 @@ DESCRIPTION = (
     "profiles_index.csv (every profile; read them with xec_nlp.load_profiles), and PNG figures "
     "against the varied parameter.")
 
-#: the parameters this command sweeps (the split gel / fluid ones: not yet, see README)
-SWEPT = ("k", "w", "s", "b")
+#: the parameters this command sweeps; the last three split the gel's surface from
+#: the fluid's (they need the meniscus method, used when any is given)
+SWEPT = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf")
+SPLIT = ("s_gel", "w_gel", "s_gf")
 #: (min, max, count) of a parameter's range when it is varied without values
 RANGE_DEFAULTS = {"k": (0.1, 200.0, 40), "w": (1.0, 1.95, 20), "s": (1.0, 2.0, 11),
-                  "b": (0.1, 1000.0, 21)}
+                  "b": (0.1, 1000.0, 21), "s_gel": (0.8, 1.2, 9), "w_gel": (1.0, 1.95, 9),
+                  "s_gf": (0.0, 0.3, 7)}
 LABELS = {"k": "rigidity k = K R0/gamma", "w": "adhesion w = W/gamma",
-          "s": "surface tension s (gamma = 1)", "b": "bulk modulus b = B R0/gamma"}
+          "s": "surface tension s (gamma = 1)", "b": "bulk modulus b = B R0/gamma",
+          "s_gel": "gel surface tension / gamma (default s)",
+          "w_gel": "gel work of adhesion / gamma (default w)",
+          "s_gf": "gel-fluid interfacial tension / gamma (default 0)"}
 FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
+
+
+def _flags(name):
+    """Option strings of a parameter: ``--k --kmin --kmax --nk``; ``--s-gel --s-gel-min
+    --s-gel-max --n-s-gel`` for the split ones."""
+    if name in SPLIT:
+        dash = name.replace("_", "-")
+        return f"--{dash}", f"--{dash}-min", f"--{dash}-max", f"--n-{dash}"
+    return f"--{name}", f"--{name}min", f"--{name}max", f"--n{name}"
 
 
 def parser():
@@ -59,14 +74,20 @@ def parser():
         scale = "log" if VARIABLES[name] else "linear"
         g = p.add_argument_group(f"{name}: {LABELS[name]}")
         fixed = FIXED_DEFAULTS.get(name)
-        g.add_argument(f"--{name}", type=float, nargs="+", metavar=name.upper(),
+        values, fmin, fmax, fcount = _flags(name)
+        g.add_argument(values, dest=name, type=float, nargs="+", metavar=name.upper(),
                        help="values (a list); " + (f"default {fixed:g} when not varied"
                                                     if fixed is not None else
                                                     "b = b/k * k when not given" if name == "b"
+                                                    else "needs the meniscus method (used)"
+                                                    if name in SPLIT
                                                     else "needed when k is not varied"))
-        g.add_argument(f"--{name}min", type=float, help=f"range start when varied (default {lo:g})")
-        g.add_argument(f"--{name}max", type=float, help=f"range end when varied (default {hi:g})")
-        g.add_argument(f"--n{name}", type=int, help=f"range count, {scale}-spaced (default {count})")
+        g.add_argument(fmin, dest=f"{name}min", type=float,
+                       help=f"range start when varied (default {lo:g})")
+        g.add_argument(fmax, dest=f"{name}max", type=float,
+                       help=f"range end when varied (default {hi:g})")
+        g.add_argument(fcount, dest=f"n{name}", type=int,
+                       help=f"range count, {scale}-spaced (default {count})")
     g = p.add_argument_group("bulk modulus as a multiple of k (when b is not given)")
     g.add_argument("--b-over-k", type=float, help=f"b / k (default {DEFAULT_B_OVER_K:g}, the paper's)")
     g.add_argument("--nu", type=float, help="Poisson ratio: b/k = (1 - nu^2) / (4 (1 - 2 nu)), "
@@ -74,6 +95,12 @@ def parser():
     phys = add_physical_options(p, many=True)
     phys.add_argument("--K-range", type=float, nargs=2, metavar=("KMIN", "KMAX"),
                       help="rigidity range [Pa], --nk values log-spaced (sets k)")
+    phys.add_argument("--gamma-gel", type=float, nargs="+", metavar="N_PER_M",
+                      help="gel surface tension [N/m] (sets s_gel)")
+    phys.add_argument("--W-gel", type=float, nargs="+", metavar="N_PER_M",
+                      help="gel work of adhesion [N/m] (sets w_gel)")
+    phys.add_argument("--gamma-gf", type=float, nargs="+", metavar="N_PER_M",
+                      help="gel-fluid interfacial tension [N/m] (sets s_gf)")
     phys.add_argument("--E-range", type=float, nargs=2, metavar=("EMIN", "EMAX"),
                       help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
     g = p.add_argument_group("run")
@@ -103,6 +130,7 @@ class Plan:
     n: int
     notes: list = field(default_factory=list)
     method: str = "profile"
+    split: bool = False
 
     @property
     def across(self) -> list:
@@ -140,8 +168,9 @@ def _values(args, name, varied, physical):
     lo, hi, count = (getattr(args, f"{name}min"), getattr(args, f"{name}max"),
                      getattr(args, f"n{name}"))
     ranged = any(v is not None for v in (lo, hi, count))
-    given = [f"--{name}"] if listed is not None else []
-    given += [f"--{name}min/--{name}max/--n{name}"] if ranged and name not in physical else []
+    flags = _flags(name)
+    given = [flags[0]] if listed is not None else []
+    given += ["/".join(flags[1:])] if ranged and name not in physical else []
     given += list(physical.get(name, {}))
     if len(given) > 1:
         raise ValueError(f"{' and '.join(given)} both set {name}: give one")
@@ -167,7 +196,13 @@ def _physical_values(args, scale):
         return out
     R0, gamma = scale
     nk = args.nk if args.nk is not None else RANGE_DEFAULTS["k"][2]
-    sources = {"k": [], "w": [], "b": []}
+    sources = {"k": [], "w": [], "b": [], "s_gel": [], "w_gel": [], "s_gf": []}
+    for option, dest, name in (("--gamma-gel", "gamma_gel", "s_gel"), ("--W-gel", "W_gel", "w_gel"),
+                               ("--gamma-gf", "gamma_gf", "s_gf")):
+        if getattr(args, dest) is not None:
+            sources[name].append((option, [finite(option, v, low=0, low_open=name != "s_gf",
+                                                  unit=" N/m") / gamma
+                                           for v in getattr(args, dest)]))
     if args.K is not None:
         sources["k"].append(("--K", [finite("--K", K, low=0, unit=" Pa") for K in args.K]))
     if args.K_range is not None:
@@ -186,14 +221,13 @@ def _physical_values(args, scale):
     if args.B is not None:
         sources["b"].append(("--B", [finite("--B", B, low=0, low_open=False, unit=" Pa")
                                      for B in args.B]))
-    to_dimless = {"k": R0 / gamma, "w": 1.0, "b": R0 / gamma}
+    to_dimless = {"k": R0 / gamma, "b": R0 / gamma}     # the tensions are converted above
     for name, found in sources.items():
         if len(found) > 1:
             raise ValueError(f"{' and '.join(o for o, _ in found)} both set {name}: give one")
         if found:
             option, values = found[0]
-            scale_by = 1.0 if option == "--W" else to_dimless[name]
-            out[name] = {option: [v * scale_by for v in values]}
+            out[name] = {option: [v * to_dimless.get(name, 1.0) for v in values]}
     return out
 
 
@@ -222,20 +256,30 @@ def plan(args) -> Plan:
     else:
         b_over_k = DEFAULT_B_OVER_K
     for name, vals in values.items():
+        flag = _flags(name)[0]
         for v in vals or ():
-            if name == "w":
-                finite("--w", v, low=0)
-            elif name == "b":
+            if name == "b":
                 if not (v >= 0):
                     raise ValueError(f"--b = {v:g} must be >= 0 (inf allowed: no foot)")
             else:
-                finite(f"--{name}", v, low=0)
+                finite(flag, v, low=0, low_open=name != "s_gf")
         if vals is not None and len(set(vals)) != len(vals):
             raise ValueError(f"the values of {name} repeat")
     if args.n < 8:
         raise ValueError(f"--n = {args.n} must be an integer >= 8 (XEC profile segments)")
     models = ("xec", "tea") if args.model == "both" else (args.model,)
     notes = []
+    split = any(values[name] is not None for name in SPLIT)
+    if split:
+        if args.model == "tea":
+            raise ValueError("the gel/fluid split needs the XEC model (its dry cap is the TEA limit)")
+        if "tea" in models:
+            notes.append("split gel/fluid surfaces: the TEA rows are left out (the XEC solve "
+                         "compares its dry cap, the TEA state with the gel's tensions)")
+        models = ("xec",)
+        if args.method != "meniscus":
+            notes.append("split gel/fluid surfaces: solved by the meniscus method")
+        args.method = "meniscus"
     if values["b"] is not None and len(values["b"]) > 1 and "tea" in models:
         if args.model == "tea":
             raise ValueError("the TEA model has no bulk modulus: vary k, w or s with --model tea")
@@ -245,7 +289,7 @@ def plan(args) -> Plan:
         if any(math.isinf(v) for v in (values["b"] if values["b"] is not None else [b_over_k])):
             raise ValueError("--method meniscus needs a finite bulk modulus (b = inf: no foot)")
     out = Plan(along=vary[0], values=values, b_over_k=b_over_k, scale=scale, models=models,
-               n=args.n, notes=notes, method=args.method)
+               n=args.n, notes=notes, method=args.method, split=split)
     for model in out.models:       # every point's parameters checked before anything runs
         for fixed in out.rows():
             for v in values[out.along]:
@@ -266,8 +310,8 @@ def _done_keys(path, fields):
         if tuple(reader.fieldnames or ()) != fields:
             raise ValueError(f"--resume: {path} has other columns than this sweep writes "
                              "(SI columns come with --R0 --gamma): use another --out")
-        return {point_key(r["model"], Params(float(r["k"]), float(r["w"]), float(r["s"]),
-                                             float(r["b"]))) for r in reader}
+        return {point_key(r["model"], Params(*(float(r[name]) for name in SWEPT)))
+                for r in reader}
 
 
 class _Writer:
@@ -318,7 +362,7 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False) -> dict:
     solvers = {"xec": XECModel(n=pl.n), "tea": TEAModel(n_profile=pl.n)}
     if pl.method == "meniscus":
         from ..meniscus_model import MeniscusModel
-        solvers["xec"] = MeniscusModel(n=pl.n)
+        solvers["xec"] = MeniscusModel(n=pl.n, split=pl.split)
     timing = {}
     todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
                      for f in pl.rows() for v in pl.values[pl.along])
