@@ -30,7 +30,8 @@ from .sweep_figures import make_figures
 
 PROG = "xec-sweep"
 DESCRIPTION = (
-    "Continuation sweeps of the XEC and TEA models in k, w, s or b, warm-started point to point. "
+    "Continuation sweeps of the XEC and TEA models in k, w, s or b (or the gel's own surface "
+    "values s_gel, w_gel, s_gf, by the meniscus method), warm-started point to point. "
     "Dimensionless by default (lengths in R0, energies in gamma R0^2, k = K R0/gamma, "
     "w = W/gamma, b = B R0/gamma, s = 1), or SI with --R0 and --gamma. Without options: the "
     "paper's sweep, 40 values of k log-spaced over 0.1-200 at w = 1.95, s = 1, b = 3k, both "
