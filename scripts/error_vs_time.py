@@ -7,7 +7,7 @@ extrapolation of the NLP), against wall time, for cold solves, warm-started
 solves (from the solution at 1.1 k) and, side by side, IPOPT with a
 limited-memory quasi-Newton Hessian instead of the exact one (n <= --qn-max),
 plus graded meshes (shorter segments in the foot), one of them with a
-16-segment first stage.  Writes error_vs_time.md,
+16-segment first stage, and the meniscus-only method (``--meniscus-max``).  Writes error_vs_time.md,
 error_vs_time.csv and error_vs_time.png.
 
     python scripts/error_vs_time.py --out accuracy_out
@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 import xec_nlp
+from xec_nlp.meniscus_model import MeniscusModel
 from xec_nlp.progress import progress
 from xec_nlp.reference import solve_reference
 
@@ -46,10 +47,12 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--qn-max", type=int, default=100, help="largest n for the quasi-Newton runs")
     ap.add_argument("--grading", type=float, default=2.0)
+    ap.add_argument("--meniscus-max", type=int, default=400,
+                    help="largest n for the meniscus method (n counts its segments)")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     rows = []
-    refs = {k: solve_reference(k, 1.95) for k in args.ks}
+    refs = {k: solve_reference(k, 1.95, tol=1e-13) for k in args.ks}
     methods = [("exact", {}, 0.0), ("graded", {}, args.grading),
                ("graded-4, coarse 16", {"coarse_n": 16}, 4.0),
                ("quasi-Newton", {"hessian_approximation": "limited-memory", "max_iter": 3000,
@@ -59,11 +62,14 @@ def main(argv=None):
                   "err_h", "err_R", "err_contact_radius"]
         writer = csv.DictWriter(fh, fieldnames=fields)
         writer.writeheader()
+        methods.append(("meniscus", {}, 0.0))
         runs = [(method, opts, grading, n) for method, opts, grading in methods for n in args.ns
-                if not (method == "quasi-Newton" and n > args.qn_max)]
+                if not (method == "quasi-Newton" and n > args.qn_max)
+                and not (method == "meniscus" and n > args.meniscus_max)]
         with progress(total=len(runs) * len(args.ks), desc="error vs time") as bar:
             for method, opts, grading, n in runs:
-                model = xec_nlp.XECModel(n=n, grading=grading, **opts)
+                model = (MeniscusModel(n=n) if method == "meniscus" else
+                         xec_nlp.XECModel(n=n, grading=grading, **opts))
                 for k in args.ks:
                     bar.update(1)
                     ref = refs[k]
@@ -158,7 +164,7 @@ def plot(rows, refs, args):
     colors = dict(zip(refs, plt.cm.tab10.colors))
     styles = {("exact", "cold"): "-o", ("exact", "warm"): ":o", ("graded", "cold"): "--s",
               ("graded-4, coarse 16", "cold"): "-D",
-              ("quasi-Newton", "cold"): "-.^"}
+              ("quasi-Newton", "cold"): "-.^", ("meniscus", "cold"): "-*"}
     for (method, start), style in styles.items():
         for k in refs:
             sel = sorted((r for r in rows if r["method"] == method and r["start"] == start and r["k"] == k),
