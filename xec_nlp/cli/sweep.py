@@ -1,6 +1,7 @@
 """``xec-sweep``: continuation sweeps of the models in any parameter.  Room: *CLI*.
 
-Parses and checks the options (:func:`plan`), walks each row of the sweep by
+Checks the parsed options (:mod:`.sweep_options` defines them) and plans the
+sweep (:func:`plan`), walks each row of the sweep by
 :func:`xec_nlp.continuation` (:func:`run_sweep`), appends every point to
 ``sweep.csv`` and the profile store as it is solved, and draws the figures
 from what was written (:func:`make_figures`).
@@ -24,100 +25,9 @@ from ..progress import progress
 from ..solution import ROW_FIELDS, SI_FIELDS
 from ..solver import TEAModel, XECModel
 from ..store import ProfileStore
-from .common import (EXIT_FAILED, EXIT_OK, Parser, add_physical_options, finite, physical_scale,
-                     rigidity_from_young, usage_error)
+from .common import EXIT_FAILED, EXIT_OK, finite, physical_scale, rigidity_from_young, usage_error
 from .sweep_figures import make_figures
-
-PROG = "xec-sweep"
-DESCRIPTION = (
-    "Continuation sweeps of the XEC and TEA models in k, w, s or b (or the gel's own surface "
-    "values s_gel, w_gel, s_gf, by the meniscus method), warm-started point to point. "
-    "Dimensionless by default (lengths in R0, energies in gamma R0^2, k = K R0/gamma, "
-    "w = W/gamma, b = B R0/gamma, s = 1), or SI with --R0 and --gamma. Without options: the "
-    "paper's sweep, 40 values of k log-spaced over 0.1-200 at w = 1.95, s = 1, b = 3k, both "
-    "models. Writes to --out: sweep.csv (one row per point, appended as each is solved; SI "
-    "columns with their units in the names when --R0 and --gamma are given), profiles.f8 with "
-    "profiles_index.csv (every profile; read them with xec_nlp.load_profiles), and PNG figures "
-    "against the varied parameter.")
-
-#: the parameters this command sweeps; the last three split the gel's surface from
-#: the fluid's (they need the meniscus method, used when any is given)
-SWEPT = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf")
-SPLIT = ("s_gel", "w_gel", "s_gf")
-#: (min, max, count) of a parameter's range when it is varied without values
-RANGE_DEFAULTS = {"k": (0.1, 200.0, 40), "w": (1.0, 1.95, 20), "s": (1.0, 2.0, 11),
-                  "b": (0.1, 1000.0, 21), "s_gel": (0.8, 1.2, 9), "w_gel": (1.0, 1.95, 9),
-                  "s_gf": (0.0, 0.3, 7)}
-LABELS = {"k": "rigidity k = K R0/gamma", "w": "adhesion w = W/gamma",
-          "s": "surface tension s (gamma = 1)", "b": "bulk modulus b = B R0/gamma",
-          "s_gel": "gel surface tension / gamma (default s)",
-          "w_gel": "gel work of adhesion / gamma (default w)",
-          "s_gf": "gel-fluid interfacial tension / gamma (default 0)"}
-FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
-
-
-def _flags(name):
-    """Option strings of a parameter: ``--k --kmin --kmax --nk``; ``--s-gel --s-gel-min
-    --s-gel-max --n-s-gel`` for the split ones."""
-    if name in SPLIT:
-        dash = name.replace("_", "-")
-        return f"--{dash}", f"--{dash}-min", f"--{dash}-max", f"--n-{dash}"
-    return f"--{name}", f"--{name}min", f"--{name}max", f"--n{name}"
-
-
-def parser():
-    p = Parser(prog=PROG, description=DESCRIPTION)
-    p.add_argument("--vary", action="append", choices=SWEPT,
-                   help="parameter walked by continuation (default k); give it twice for a 2-D "
-                        "grid (--vary k --vary w): rows along the first, one per value of the "
-                        "second")
-    for name, (lo, hi, count) in RANGE_DEFAULTS.items():
-        scale = "log" if VARIABLES[name] else "linear"
-        g = p.add_argument_group(f"{name}: {LABELS[name]}")
-        fixed = FIXED_DEFAULTS.get(name)
-        values, fmin, fmax, fcount = _flags(name)
-        g.add_argument(values, dest=name, type=float, nargs="+", metavar=name.upper(),
-                       help="values (a list); " + (f"default {fixed:g} when not varied"
-                                                    if fixed is not None else
-                                                    "b = b/k * k when not given" if name == "b"
-                                                    else "needs the meniscus method (used)"
-                                                    if name in SPLIT
-                                                    else "needed when k is not varied"))
-        g.add_argument(fmin, dest=f"{name}min", type=float,
-                       help=f"range start when varied (default {lo:g})")
-        g.add_argument(fmax, dest=f"{name}max", type=float,
-                       help=f"range end when varied (default {hi:g})")
-        g.add_argument(fcount, dest=f"n{name}", type=int,
-                       help=f"range count, {scale}-spaced (default {count})")
-    g = p.add_argument_group("bulk modulus as a multiple of k (when b is not given)")
-    g.add_argument("--b-over-k", type=float, help=f"b / k (default {DEFAULT_B_OVER_K:g}, the paper's)")
-    g.add_argument("--nu", type=float, help="Poisson ratio: b/k = (1 - nu^2) / (4 (1 - 2 nu)), "
-                                             "-1 < nu < 0.5 (also converts --E)")
-    phys = add_physical_options(p, many=True)
-    phys.add_argument("--K-range", type=float, nargs=2, metavar=("KMIN", "KMAX"),
-                      help="rigidity range [Pa], --nk values log-spaced (sets k)")
-    phys.add_argument("--gamma-gel", type=float, nargs="+", metavar="N_PER_M",
-                      help="gel surface tension [N/m] (sets s_gel)")
-    phys.add_argument("--W-gel", type=float, nargs="+", metavar="N_PER_M",
-                      help="gel work of adhesion [N/m] (sets w_gel)")
-    phys.add_argument("--gamma-gf", type=float, nargs="+", metavar="N_PER_M",
-                      help="gel-fluid interfacial tension [N/m] (sets s_gf)")
-    phys.add_argument("--E-range", type=float, nargs=2, metavar=("EMIN", "EMAX"),
-                      help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
-    g = p.add_argument_group("run")
-    g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
-    g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
-                   help="XEC transcription: profile (whole free surface meshed) or meniscus "
-                        "(only the foot; n counts its segments)")
-    g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
-                   help="xec: gel cap with a fluid foot; tea: the cap alone (no foot); both")
-    g.add_argument("--out", default="sweep_out", help="output folder")
-    g.add_argument("--resume", action="store_true", help="keep --out and skip points already "
-                                                         "in its sweep.csv")
-    g.add_argument("--no-figures", action="store_true", help="write no PNG")
-    g.add_argument("--quiet", action="store_true", help="no line per point on stderr")
-    return p
-
+from .sweep_options import FIXED_DEFAULTS, PROG, RANGE_DEFAULTS, SPLIT, SWEPT, _flags, parser
 
 @dataclass
 class Plan:
