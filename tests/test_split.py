@@ -156,3 +156,11 @@ def test_lift_off_is_an_error_not_a_number():
     assert not sol.success and sol.status == "Gel_Lift_Off" and sol.a < 1e-3
     held = xec_nlp.solve_xec(3.0, 1.9, w_gel=1.3, n=50)       # a weaker gel adhesion that holds
     assert held.success and held.a > 0.5
+
+
+def test_si_row_carries_the_gel_tensions():
+    sol = xec_nlp.solve_xec(3.0, 1.9, s_gel=1.1, w_gel=1.8, s_gf=0.1, n=40)
+    row = sol.physical_row(2e-5, 0.02)
+    assert row["gamma_gel_N_per_m"] == pytest.approx(0.022)
+    assert row["W_gel_N_per_m"] == pytest.approx(0.036)
+    assert row["gamma_gf_N_per_m"] == pytest.approx(0.002)

@@ -25,7 +25,8 @@ ROW_FIELDS = (
 
 # the same point in SI units, units in the names (see Solution.physical_row)
 SI_FIELDS = (
-    "R0_m", "gamma_N_per_m", "K_Pa", "W_N_per_m", "B_Pa", "h_m", "R_m", "a_m",
+    "R0_m", "gamma_N_per_m", "K_Pa", "W_N_per_m", "B_Pa", "gamma_gel_N_per_m", "W_gel_N_per_m",
+    "gamma_gf_N_per_m", "h_m", "R_m", "a_m",
     "contact_radius_m", "foot_volume_m3", "hertz_J", "bulk_J", "surface_J", "adhesion_J",
     "energy_J", "laplace_pressure_Pa",
 )
@@ -169,13 +170,16 @@ class Solution:
 
     def physical_row(self, R0: float, gamma: float) -> dict:
         """The columns of :data:`SI_FIELDS`: material parameters (``K = k gamma / R0``
-        [Pa], ``W = w gamma`` [N/m], ``B = b gamma / R0`` [Pa]) and the results of
+        [Pa], ``W = w gamma`` [N/m], ``B = b gamma / R0`` [Pa], the gel's tensions
+        ``s_gel gamma``, ``w_gel gamma``, ``s_gf gamma`` [N/m]) and the results of
         :meth:`to_physical`, with their units in the names."""
         u = Units(R0=R0, gamma=gamma)
         phys = self.to_physical(R0, gamma)
         p = self.params
         row = {"R0_m": u.R0, "gamma_N_per_m": u.gamma, "K_Pa": p.k * u.pressure,
-               "W_N_per_m": p.w * u.gamma, "B_Pa": p.b * u.pressure}
+               "W_N_per_m": p.w * u.gamma, "B_Pa": p.b * u.pressure,
+               "gamma_gel_N_per_m": p.s_gel * u.gamma, "W_gel_N_per_m": p.w_gel * u.gamma,
+               "gamma_gf_N_per_m": p.s_gf * u.gamma}
         for name in ("h", "R", "a", "contact_radius"):
             row[f"{name}_m"] = phys[name]
         row["foot_volume_m3"] = phys["foot_volume"]
