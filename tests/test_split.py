@@ -164,3 +164,9 @@ def test_si_row_carries_the_gel_tensions():
     assert row["gamma_gel_N_per_m"] == pytest.approx(0.022)
     assert row["W_gel_N_per_m"] == pytest.approx(0.036)
     assert row["gamma_gf_N_per_m"] == pytest.approx(0.002)
+
+
+def test_full_profile_model_refuses_split_values():
+    with pytest.raises(ValueError, match="MeniscusModel"):
+        xec_nlp.XECModel(n=20).solve(1.0, 1.9, s_gf=0.1)
+    assert xec_nlp.XECModel(n=20).solve(1.0, 1.9, s_gel=1.0, w_gel=1.9).success  # the defaults

@@ -1,20 +1,16 @@
 """The TEA and XEC models: build once, solve many times.
 
-Room: *solver*.  A model object compiles its NLP and ``nlpsol`` once (lazily,
-on first use) and re-solves it with new parameter values passed as ``p``;
-only a change of structure (mesh size, grading, options) builds anew.
-IPOPT's options and the compiled ``nlpsol`` live in :mod:`xec_nlp.ipopt`, the
-closed-form TEA in :mod:`xec_nlp.tea`.
-
-The default XEC start is *mesh sequencing*: the TEA cap first (closed form,
-no solver), then the XEC problem is solved cold on a coarse mesh from that
-cap, and the solution (primal values and multipliers) is interpolated onto
-meshes 4x finer in turn up to the requested one, where IPOPT finishes from a
-warm start each time.  A cold start
-of a fine mesh from the cap spends its first iterations with hundreds of
-nearly active exclusion constraints and heavy inertia regularisation (MUMPS
-then slows down by orders of magnitude); the coarse stage takes those
-iterations where they are cheap.
+Room: *solver*.  A model compiles its NLP and ``nlpsol`` once (lazily, on first
+use) and re-solves it with new parameter values passed as ``p``; only a change
+of structure (mesh size, grading, options, terms) builds anew.  IPOPT's options
+and the compiled ``nlpsol`` live in :mod:`xec_nlp.ipopt`, the closed-form TEA in
+:mod:`xec_nlp.tea`.  The default XEC start is *mesh sequencing*: the TEA cap
+(closed form), then XEC cold on a coarse mesh from it, then meshes 4x finer in
+turn, each warm-started from the interpolated last.  A cold start of a fine mesh
+from the cap spends its first iterations with hundreds of nearly active
+exclusion constraints under heavy inertia regularisation (MUMPS then slows down
+by orders of magnitude); the coarse stage takes those iterations where they are
+cheap.
 """
 
 from __future__ import annotations
@@ -28,8 +24,7 @@ import numpy as np
 
 from . import geometry, kernels, problems, tea
 from .geometry import SPHERE_VOLUME
-# the IPOPT room; its names stay importable from here
-from .ipopt import COLD_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401
+from .ipopt import COLD_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
 from .ipopt import merged_options as _ipopt_options
 from .params import Params
 from .solution import Solution, SolverError
@@ -87,7 +82,6 @@ def _finish(sol: Solution, raise_on_failure: bool) -> Solution:
 
 
 _tea_energy_on_manifold = tea.energy_on_manifold
-
 
 class TEAModel:
     """The TEA model (spherical cap of fixed volume).
@@ -230,13 +224,21 @@ class XECModel:
         return self._warm.nlp
 
     def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
-              raise_on_failure: bool = True, fix: dict | None = None) -> Solution:
+              raise_on_failure: bool = True, fix: dict | None = None, s_gel=None, w_gel=None,
+              s_gf=0.0) -> Solution:
         """Minimise the XEC energy at ``(k, w, s, b)``; see :func:`solve_xec`.
 
         ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed: the
         minimum over every other variable (a constrained energy profile).
+        ``s_gel, w_gel, s_gf`` other than the defaults are refused: the full
+        profile cannot tell the gel's surface from the fluid's (use
+        ``solve_xec(..., s_gel=...)`` or ``MeniscusModel(split=True)``).
         """
-        params = Params(k=k, w=w, s=s, b=b)
+        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+        if params.split:
+            raise ValueError("the full-profile XECModel cannot split the gel's surface from the "
+                             "fluid's: use solve_xec(..., s_gel=, w_gel=, s_gf=) or "
+                             "MeniscusModel(n, split=True)")
         if params.incompressible and fix:
             sol = self.tea.solve(params.k, params.w, params.s, fix=fix,
                                  raise_on_failure=raise_on_failure)
