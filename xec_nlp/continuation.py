@@ -26,8 +26,6 @@ MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
 VARIABLES = {"k": True, "w": False, "s": True, "b": True, "s_gel": True, "w_gel": False,
              "s_gf": False}
-#: the split gel / fluid parameters (a walk along them needs a split MeniscusModel)
-SPLIT = ("s_gel", "w_gel", "s_gf")
 
 
 @dataclass
@@ -134,9 +132,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     start : float, optional
         The value to start from (cold); default: the middle of ``values``
         (geometric for ``k``, ``s``, ``b``; arithmetic for ``w``).
-    vary : {"k", "w", "s", "b"}
+    vary : {"k", "w", "s", "b", "s_gel", "w_gel", "s_gf"}
         The parameter walked along.  Steps, step halving and the predictor use
-        ``log`` of it for ``k``, ``s``, ``b`` and the value itself for ``w``.
+        ``log`` of it for ``k``, ``s``, ``b``, ``s_gel`` and the value itself for
+        ``w``, ``w_gel``, ``s_gf`` (see :data:`VARIABLES`).
     k : float, optional
         Fixed rigidity, needed when ``vary`` is not ``"k"``.
     s_gel, w_gel, s_gf : float, optional

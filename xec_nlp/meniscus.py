@@ -19,8 +19,9 @@ plus foot is the sphere's; ``a^2 = 2 R h - h^2``; equal segment lengths;
 exclusion ``|X - X0|^2 >= R^2`` at vertices ``0 .. n - 1`` and at the middle of
 every segment's arc (without the latter the last arc, curved like the
 meniscus, could run inside the cap between two vertices on its sphere: a
-spurious minimum 5e-6 below the continuum one); ``z`` monotone up to ``D``.  Area and volume are curvature-corrected as in the full profile,
-with the curvature at ``D`` taken from its neighbour (``end="free"``).
+spurious minimum 5e-6 below the continuum one); ``z`` monotone up to ``D``.
+Area and volume are curvature-corrected as in the full profile, with the
+curvature at ``D`` taken from its neighbour (``end="free"``).
 
 The energy terms are those of :mod:`xec_nlp.terms` with
 ``free_area = meniscus area + exposed cap``.
@@ -35,7 +36,8 @@ import numpy as np
 
 from . import geometry
 from .geometry import SPHERE_VOLUME
-from .problems import NLP, Layout, _blocks, _bounds, _custom, _term_expressions, mesh_fractions
+from .problems import (NLP, Layout, _blocks, _bounds, _custom, _node_positions, _term_expressions,
+                       mesh_fractions)
 
 CONSTRAINTS = ("foot", "dv", "cap", "segments", "exclusion", "arcs", "monotone")
 INEQUALITIES = ("exclusion", "arcs", "monotone")
@@ -160,13 +162,18 @@ def guess_from_profile(layout: Layout, profile, h, R, a, dV, rel_tol=1e-6):
     men = men.copy()
     men[-1] = (rho_d, z_d)
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(men, axis=0).T))])
-    nodes = np.concatenate([[0.0], np.cumsum(layout.fractions)]) * arc[-1]
+    nodes = _node_positions(layout.fractions) * arc[-1]
     rho = np.interp(nodes, arc, men[:, 0])
     z = np.maximum.accumulate(np.clip(np.interp(nodes, arc, men[:, 1]), 0.0, z_d))
+    return _pack(layout, rho, z, phi=phi, h=h, R=R, a=a, dV=dV)
+
+
+def _pack(layout: Layout, rho, z, **scalars) -> np.ndarray:
+    """The decision vector from the ``n + 1`` vertices (the fixed ones dropped) and scalars."""
     x = np.zeros(layout.nx)
     x[layout.blocks["rho"]] = rho[:-1]
     x[layout.blocks["z"]] = z[1:-1]
-    for name, value in (("phi", phi), ("h", h), ("R", R), ("a", a), ("dV", dV)):
+    for name, value in scalars.items():
         x[layout.blocks[name]] = value
     return x
 
@@ -184,20 +191,17 @@ def transfer(coarse: Layout, x_coarse, lam_g_coarse, fine: Layout):
     x_coarse = np.asarray(x_coarse, dtype=float).ravel()
     lam = np.asarray(lam_g_coarse, dtype=float).ravel()
     prof = full_profile(coarse, x_coarse, cap_points=0)
-    s_c = np.concatenate([[0.0], np.cumsum(coarse.fractions)])
-    s_f = np.concatenate([[0.0], np.cumsum(fine.fractions)])
+    s_c, s_f = _node_positions(coarse.fractions), _node_positions(fine.fractions)
     rho = np.interp(s_f, s_c, prof[:, 0])
     z = np.maximum.accumulate(np.interp(s_f, s_c, prof[:, 1]))
-    x0 = np.zeros(fine.nx)
-    x0[fine.blocks["rho"]] = rho[:-1]
-    x0[fine.blocks["z"]] = z[1:-1]
-    for name in ("phi", "h", "R", "a", "dV"):
-        x0[fine.blocks[name]] = coarse.scalar(x_coarse, name)
+    x0 = _pack(fine, rho, z, **{name: coarse.scalar(x_coarse, name)
+                                for name in ("phi", "h", "R", "a", "dV")})
     lam0 = np.zeros(fine.ng)
     for name in ("foot", "dv", "cap"):
         lam0[fine.g_blocks[name]] = lam[coarse.g_blocks[name]]
     scale = coarse.n / fine.n
-    lam0[fine.g_blocks["exclusion"]] = np.interp(s_f[:-1], s_c[:-1], lam[coarse.g_blocks["exclusion"]]) * scale
+    lam0[fine.g_blocks["exclusion"]] = np.interp(s_f[:-1], s_c[:-1],
+                                                 lam[coarse.g_blocks["exclusion"]]) * scale
     mid_c, mid_f = 0.5 * (s_c[1:] + s_c[:-1]), 0.5 * (s_f[1:] + s_f[:-1])
     lam0[fine.g_blocks["arcs"]] = np.interp(mid_f, mid_c, lam[coarse.g_blocks["arcs"]]) * scale
     return x0, lam0

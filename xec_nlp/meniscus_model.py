@@ -164,7 +164,9 @@ class MeniscusModel:
             raise ValueError("b = inf: no foot, nothing to mesh; use solve_tea or XECModel")
         if params.split and not self.split:
             raise ValueError("s_gel, w_gel or s_gf given: build the model with split=True")
-        self._cold, self._warm, self._stages  # build (once) outside the timed region
+        self._cold, self._warm  # build (once) outside the timed region
+        if self.coarse_n < self.n:
+            self._stages
         t0 = time.perf_counter()
         p = _param_vector(self.nlp, params)
         res, iterations = None, 0

@@ -50,6 +50,14 @@ def b_over_k_from_poisson(nu: float) -> float:
     return (1.0 - nu**2) / (4.0 * (1.0 - 2.0 * nu))
 
 
+def rigidity_from_young(E: float, nu: float) -> float:
+    """Rigidity ``K = 4 E / (3 (1 - nu^2))`` [Pa] from Young's modulus [Pa] and ``|nu| < 1``."""
+    nu = _finite("nu", nu)
+    if not -1.0 < nu < 1.0:
+        raise ValueError(f"Poisson ratio nu = {nu} must lie in (-1, 1) for K = 4E / (3 (1 - nu^2))")
+    return 4.0 * _finite("E", E) / (3.0 * (1.0 - nu**2))
+
+
 @dataclass(frozen=True)
 class Params:
     """Dimensionless material parameters ``(k, w, s, b)``.
@@ -188,7 +196,7 @@ class Params:
             E = _finite("E", E)
             if E <= 0:
                 raise ValueError(f"E = {E} must be > 0")
-            K = 4.0 * E / (3.0 * (1.0 - _finite("nu", nu) ** 2))
+            K = rigidity_from_young(E, nu)
         K = _finite("K", K)
         if K <= 0:
             raise ValueError(f"K = {K} must be > 0")

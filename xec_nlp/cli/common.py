@@ -11,6 +11,8 @@ import argparse
 import math
 import sys
 
+from .. import params
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 EXIT_CODES = ("exit status: 0 success; 1 a run failed (a solve or fit did not converge); "
@@ -87,12 +89,8 @@ def physical_scale(args):
 
 
 def rigidity_from_young(E, nu, name="--E"):
-    """``K = 4 E / (3 (1 - nu^2))`` [Pa]."""
+    """``K`` [Pa] from the option ``name`` (Young's modulus [Pa]) and ``--nu``
+    (:func:`xec_nlp.params.rigidity_from_young`)."""
     if nu is None:
         raise ValueError(f"{name} needs --nu (K = 4E / (3 (1 - nu^2)))")
-    E = finite(name, E, low=0, unit=" Pa")
-    return 4.0 * E / (3.0 * (1.0 - nu**2))
-
-
-def as_list(value):
-    return None if value is None else (list(value) if isinstance(value, (list, tuple)) else [value])
+    return params.rigidity_from_young(finite(name, E, low=0, unit=" Pa"), nu)
