@@ -7,7 +7,7 @@ import pytest
 
 import xec_nlp
 from xec_nlp.cli import sweep_main
-from xec_nlp.continuation import continuation
+from xec_nlp.continuation import _Axis, _predict, _secant_fraction, continuation
 from xec_nlp.solution import ROW_FIELDS
 from xec_nlp.store import read_index
 
@@ -50,6 +50,44 @@ def test_warm_steps_are_cheaper(sweeps):
     start = int(np.argmax(its))  # the cold start costs most
     warm = its[:start] + its[start + 1:]
     assert max(warm) < its[start]
+
+
+def test_predictor_fraction():
+    """The model's own secant fraction is the default; every fraction finds the same minima."""
+    ks = list(np.geomspace(0.5, 5, 6))
+    model = xec_nlp.XECModel(n=50)
+    assert _secant_fraction(True, model) == xec_nlp.XECModel.secant_fraction == 0.5
+    assert _secant_fraction(True, xec_nlp.TEAModel()) == 1.0  # a model that does not say
+    assert _secant_fraction(False, model) == 0.0
+    # labels, not the values as keys: True == 1.0 and False == 0.0 in a dict
+    choices = {"default": True, "half": 0.5, "full": 1.0, "none": 0.0, "off": False}
+    runs = {name: continuation(ks, solver=model, predictor=f) for name, f in choices.items()}
+    assert all(r.all_succeeded for r in runs.values())
+    energies = {name: np.array([s.energy for s in r]) for name, r in runs.items()}
+    for name in choices:
+        assert np.max(np.abs(energies[name] - energies["default"])) < 1e-9
+    its = {name: [s.iterations for s in r] for name, r in runs.items()}
+    assert its["default"] == its["half"] and its["none"] == its["off"]  # same starts, same runs
+    assert its["half"] != its["full"]  # the fraction reaches the start
+
+
+def test_predictor_secant_step():
+    """The predicted start lies the given fraction of the way along the secant."""
+    model = xec_nlp.XECModel(n=50)
+    s0, s1 = model.solve(1.0, 1.95), model.solve(2.0, 1.95)
+    axis = _Axis("k")
+    full = _predict([s0, s1], 4.0, lambda s: s.params.k, axis, 1.0)
+    half = _predict([s0, s1], 4.0, lambda s: s.params.k, axis, 0.5)
+    np.testing.assert_allclose(full.x, 2 * s1.x - s0.x, atol=1e-12)  # log 4 - log 2 = log 2 - log 1
+    np.testing.assert_allclose(half.x, 1.5 * s1.x - 0.5 * s0.x, atol=1e-12)
+    np.testing.assert_allclose(half.lam_g, 1.5 * s1.lam_g - 0.5 * s0.lam_g, atol=1e-12)
+    assert _predict([s0, s1], 4.0, lambda s: s.params.k, axis, 0.0) is s1
+
+
+@pytest.mark.parametrize("bad", [1.5, -0.1, float("nan"), "half"])
+def test_bad_predictor_is_refused(bad):
+    with pytest.raises(ValueError, match="predictor"):
+        continuation([1.0, 2.0], n=50, predictor=bad)
 
 
 class FailingAt(xec_nlp.XECModel):

@@ -85,16 +85,32 @@ def _start_index(values: np.ndarray, start, axis: _Axis) -> int:
     return int(np.argmin(np.abs(coords - target)))
 
 
-def _predict(history, v_next, value_of, axis: _Axis):
-    """Secant predictor from the last two solutions (same mesh), in the walk's coordinate."""
-    if len(history) < 2 or history[0].x.size != history[1].x.size or history[1].x.size <= 3:
+def _predict(history, v_next, value_of, axis: _Axis, fraction: float = 1.0):
+    """Secant predictor from the last two solutions (same mesh), in the walk's
+    coordinate: the last solution moved ``fraction`` of the way to the secant
+    extrapolation (primal and dual)."""
+    if (fraction == 0.0 or len(history) < 2 or history[0].x.size != history[1].x.size
+            or history[1].x.size <= 3):
         return history[-1] if history else None
     s0, s1 = history
     c0, c1 = axis.coord(value_of(s0)), axis.coord(value_of(s1))
-    t = (axis.coord(v_next) - c1) / (c1 - c0)
+    t = fraction * (axis.coord(v_next) - c1) / (c1 - c0)
     return dataclasses.replace(
         s1, x=s1.x + t * (s1.x - s0.x), lam_g=s1.lam_g + t * (s1.lam_g - s0.lam_g),
         lam_x=s1.lam_x + t * (s1.lam_x - s0.lam_x))
+
+
+def _secant_fraction(predictor, solver) -> float:
+    """The predictor's secant fraction (``True``: the solver's own, 1 if it has none)."""
+    if predictor is None or isinstance(predictor, (bool, np.bool_)):
+        return float(getattr(solver, "secant_fraction", 1.0)) if predictor else 0.0
+    try:
+        fraction = float(predictor)
+    except (TypeError, ValueError):
+        fraction = math.nan
+    if not 0.0 <= fraction <= 1.0:
+        raise ValueError(f"predictor = {predictor!r} must be True, False or a fraction in [0, 1]")
+    return fraction
 
 
 def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_gel=None,
@@ -148,15 +164,20 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         model of :func:`~xec_nlp.solver.solve_xec` for ``n``.
     max_halvings : int
         How many times a failed step is halved before giving up.
-    predictor : bool
+    predictor : bool or float
         Start each step from the secant extrapolation of the last two
-        solutions, primal and dual, rather than from the last one.
+        solutions, primal and dual, rather than from the last one.  A number
+        in ``[0, 1]`` is the fraction of the secant step taken (0: the last
+        solution itself); ``True`` takes the model's measured choice,
+        ``solver.secant_fraction`` (1 where a model does not say; 0.5 for the
+        full-profile XEC model, see :attr:`XECModel.secant_fraction`).
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
     """
     if model not in MODELS:
         raise ValueError(f"model = {model!r} must be one of {MODELS}")
+    _secant_fraction(predictor, solver)  # a bad predictor fails before any solve
     if vary not in VARIABLES:
         raise ValueError(f"vary = {vary!r} must be one of {tuple(VARIABLES)}")
     if model == "tea" and vary == "b":
@@ -183,6 +204,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         solver = cached_meniscus_model(n, split=True)
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
         solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)
+    fraction = _secant_fraction(predictor, solver)
     axis = _Axis(vary)
     order = np.argsort(arr)
     sorted_values = arr[order]
@@ -227,7 +249,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
             v = float(sorted_values[j])
             last_good = history[-1] if history else None
             v_prev = float(sorted_values[j - direction]) if last_good is None else value_of(last_good)
-            warm = _predict(history, v, value_of, axis) if predictor else last_good
+            warm = _predict(history, v, value_of, axis, fraction)
             sol = step(v_prev, v, warm, 0)
             if not sol.success and warm is not last_good:
                 sol = step(v_prev, v, last_good, 0)  # predictor overshot

@@ -19,11 +19,15 @@ from . import kernels, problems
 #: measurement on the 1296-case stability grid (README, "IPOPT options"):
 #: ``bound_relax_factor = 0`` (IPOPT's default 1e-8 relaxes the exclusion
 #: constraints, which the stiff cases exploit: energies up to 0.8 % too low at
-#: k = 1e5, b = 1e10, same iterations without it) and QAMD ordering in MUMPS
-#: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400).
+#: k = 1e5, b = 1e10, same iterations without it), QAMD ordering in MUMPS
+#: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400)
+#: and no MUMPS scaling (``mumps_permuting_scaling = 0``, ``mumps_scaling = 0``:
+#: the same iterations on all 1296 cases, energies within 3e-11, 20-28 % less
+#: time at n = 400-1600, 9-12 % on warm steps at n = 200-800).
 COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
                 "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
-                "bound_relax_factor": 0.0, "mumps_pivot_order": 6}
+                "bound_relax_factor": 0.0, "mumps_pivot_order": 6,
+                "mumps_permuting_scaling": 0, "mumps_scaling": 0}
 #: Extra IPOPT options of a warm-started solve (primal and dual start).  A warm
 #: solve that needs more than ``max_iter`` iterations has wandered off (into the
 #: badly regularised regime that costs MUMPS dearly); the cold path takes over.
@@ -34,6 +38,18 @@ WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_fa
                 "max_iter": 40, "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
                 "warm_start_mult_bound_push": 1e-3, "warm_start_slack_bound_push": 1e-9,
                 "warm_start_slack_bound_frac": 1e-9}
+#: Extra options of a step from another solution (a continuation step, a
+#: landscape query started from a minimum), on top of :data:`WARM_OPTIONS`.
+#: Such a start is a converged point of a neighbouring problem: IPOPT can start
+#: at the final barrier parameter instead of spending two iterations lowering it
+#: from 1e-9.  Measured on 40-point k-sweeps (``scripts/predictor.py
+#: --step-mu-init 1e-9 1e-12``, five (w, b/k) cases): 10-14 % fewer iterations
+#: at n = 200, -2 to 20 % at n = 800, energies within 1e-11; an iteration costs
+#: a few % more (smaller barrier, harder KKT systems), a step 8-14 % less time
+#: in the same run.  Not for the mesh-sequencing finish of a cold
+#: solve (its start is an interpolated coarse mesh): there it changed which of
+#: two nearby minima seven extreme cases of the stability grid (w = 1.999) end in.
+STEP_OPTIONS = {"mu_init": 1e-12}
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 

@@ -64,6 +64,11 @@ class MeniscusModel:
         IPOPT options.
     """
 
+    #: Fraction of the secant step a continuation's predictor takes (see
+    #: :attr:`XECModel.secant_fraction`): the full step, measured (half of it
+    #: doubled the iterations of a w = 1 sweep at n = 25 and 50).
+    secant_fraction = 1.0
+
     def __init__(self, n: int = 100, start_n: int = 128, coarse_n: int = 12, *, terms=None,
                  elastic=None, split: bool = False, **options):
         meniscus.meniscus_layout(n)        # validates n

@@ -21,7 +21,7 @@ import threading
 import time
 
 from . import kernels, problems, tea
-from .ipopt import COLD_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
+from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
 from .ipopt import merged_options as _ipopt_options
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
 from .params import Params
@@ -106,12 +106,26 @@ class XECModel:
         machine), the whole-profile SX graph, or the first available ("auto";
         the environment variable ``XEC_NLP_HESSIAN`` overrides it).  Same
         answers to rounding; the path taken is :attr:`hessian_path`.
+    step_options : dict, optional
+        IPOPT options of a solve started from another solution of this mesh
+        (a continuation step), on top of :data:`STEP_OPTIONS`.
     **options
         IPOPT options, applied to every stage.
     """
 
+    #: Fraction of the secant step a continuation's predictor takes with this
+    #: model (:func:`xec_nlp.continuation.continuation`), chosen by measurement
+    #: (``scripts/predictor.py``: 40-point k-sweeps, w = 0.5-1.95, b/k = 3 and
+    #: 100).  The full secant start lies 10x closer to the next solution than
+    #: the last one, yet IPOPT cuts its first steps (the dual step of the first
+    #: iteration to < 1 %, the primal steps of the next three to 1-20 %); from
+    #: half the step it takes full steps.  Putting the scalar constraints and
+    #: the exclusion back in order at the predicted point did not change that.
+    secant_fraction = 0.5
+
     def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32,
-                 hessian: str = "auto", *, terms=None, elastic=None, **options):
+                 hessian: str = "auto", *, terms=None, elastic=None, step_options=None,
+                 **options):
         problems.mesh_fractions(n, grading)  # validates n and grading early
         if int(coarse_n) < problems.MIN_SEGMENTS:
             raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
@@ -121,6 +135,7 @@ class XECModel:
         self.grading = float(grading)
         self.coarse_n = min(int(coarse_n), self.n)
         self.options = options
+        self.step_options = {**STEP_OPTIONS, **(step_options or {})}
         self.terms = model_terms(terms, elastic)
         self.tea = TEAModel(self.n, terms=self.terms)
 
@@ -129,6 +144,14 @@ class XECModel:
         nlp = problems.xec_problem(self.n, self.grading, self.terms)
         return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
                            "xec_warm", self.hessian)
+
+    @functools.cached_property
+    def _step(self) -> CompiledNLP:
+        """Warm solver of a start from another solution of this mesh (:attr:`step_options`):
+        built on first use."""
+        options = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
+        return CompiledNLP(self.nlp, _ipopt_options(options, self.step_options), "xec_step",
+                           self.hessian)
 
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
@@ -189,6 +212,8 @@ class XECModel:
             return sol
         if not params.incompressible:
             self._warm, self._cold, self._levels  # build (once) outside the timed region
+            if warm_start is not None:
+                self._step
         t0 = time.perf_counter()
         if params.incompressible:
             return self._solve_incompressible(params, t0, raise_on_failure)
@@ -206,7 +231,7 @@ class XECModel:
     def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
         if ws.x.size == self.nlp.nx and ws.grading == self.grading:
-            return self._warm.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
+            return self._step.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
         src = problems.xec_layout(ws.n, ws.grading)
         x0, lam_g0 = problems.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
         return self._warm.run(x0, p, lam_g0, fixed=fix)

@@ -1,0 +1,76 @@
+"""How far along the secant a continuation's predictor should step (issue #11).
+
+    python scripts/predictor.py [--ns 50 200 800] [--fractions 1 0.75 0.5 0.25 0]
+                                [--meniscus] [--step-mu-init 1e-9 1e-12]
+
+40-point k-sweeps over 0.1-200 (the paper's range) at five (w, b/k) cases, each
+walked with the predictor taking a fraction of the secant step (1: the full
+secant, the default before issue #11's last change; 0: the last solution
+itself), same model, same run.  Per case and fraction: the mean and largest
+IPOPT iterations of the warm steps (the cold first point left out; iteration
+counts do not depend on the machine's load), the solver time of the warm steps
+and the largest energy difference from the full-secant walk (every walk must
+find the same minima).  ``--meniscus`` walks ``MeniscusModel(n)`` instead
+(n = 25 and 50 unless ``--ns`` is given).  ``--step-mu-init`` repeats every
+row with IPOPT's initial barrier parameter of the steps set to each value
+(``XECModel(step_options={"mu_init": ...})``; the default is
+``xec_nlp.ipopt.STEP_OPTIONS``).
+"""
+import argparse
+
+import numpy as np
+
+import xec_nlp
+from xec_nlp.continuation import continuation
+from xec_nlp.meniscus_model import MeniscusModel
+
+CASES = [(1.95, 3.0), (1.5, 3.0), (1.0, 3.0), (0.5, 3.0), (1.95, 100.0)]
+
+
+def row(model, ks, w, b_over_k, fractions):
+    """Cells "mean / max (time)" per fraction, and the largest energy difference."""
+    i0 = int(np.argmin(np.abs(np.log(ks) - 0.5 * (np.log(ks[0]) + np.log(ks[-1])))))  # cold start
+    cells, energies = [], []
+    for f in fractions:
+        sweep = continuation(ks, w=w, b_over_k=b_over_k, solver=model, predictor=f)
+        warm = [s for i, s in enumerate(sweep) if i != i0]
+        its = np.array([s.iterations for s in warm])
+        fail = "" if sweep.all_succeeded else f", {sum(not s.success for s in sweep)} failed"
+        cells.append(f"{its.mean():.2f} / {its.max()} ({sum(s.wall_time for s in warm):.2f}{fail})")
+        energies.append(np.array([s.energy for s in sweep]))
+    return cells, max(np.max(np.abs(e - energies[0])) for e in energies)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ns", type=int, nargs="+")
+    ap.add_argument("--fractions", type=float, nargs="+", default=[1.0, 0.75, 0.5, 0.25, 0.0])
+    ap.add_argument("--nk", type=int, default=40)
+    ap.add_argument("--meniscus", action="store_true")
+    ap.add_argument("--step-mu-init", type=float, nargs="+", default=[None])
+    args = ap.parse_args()
+    if args.meniscus and args.step_mu_init != [None]:
+        ap.error("--step-mu-init is an option of the full-profile XECModel, not of --meniscus")
+    ns = args.ns or ([25, 50] if args.meniscus else [50, 200, 800])
+    ks = np.geomspace(0.1, 200, args.nk)
+    head = " | ".join(f"f = {f:g}" for f in args.fractions)
+    print("warm-step iterations, mean / max (warm-step solver time [s]); "
+          "f: fraction of the secant step")
+    print()
+    print(f"| model | n | step mu_init | w | b/k | {head} | max abs dU |")
+    print("|" + "---|" * (6 + len(args.fractions)))
+    for n, mu in [(n, mu) for n in ns for mu in args.step_mu_init]:
+        if args.meniscus:
+            model, name, mu_text = MeniscusModel(n), "meniscus", "-"
+        else:
+            model = xec_nlp.XECModel(n=n, step_options=None if mu is None else {"mu_init": mu})
+            name, mu_text = "profile", f"{model.step_options['mu_init']:g}"
+        model.solve(1.0, 1.95)  # build outside the timed walks
+        for w, b_over_k in CASES:
+            cells, dev = row(model, ks, w, b_over_k, args.fractions)
+            print(f"| {name} | {n} | {mu_text} | {w:g} | {b_over_k:g} | {' | '.join(cells)} "
+                  f"| {dev:.1e} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
