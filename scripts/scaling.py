@@ -3,8 +3,11 @@
 For n = 25 .. 3200 (doubling), k = 1 and k = 10 (w = 1.95, b = 3k): a warm
 solve at k from the solution at 1.05 k, all on the n-segment mesh (so every
 iteration is a fine-mesh iteration), timed as the median of --repeat runs, and
-the build time of the model.  Prints a markdown table and the least-squares
-exponent of time per iteration in n.
+the build time of the model (with its first cold solve).  "first step" is the
+first warm solve of the model, which also builds its step solver (a second
+``nlpsol`` on the same derivatives, see ``xec_nlp.ipopt.STEP_OPTIONS``).
+Prints a markdown table and the least-squares exponent of time per iteration
+in n.
 
     python scripts/scaling.py [--repeat 5]
 """
@@ -22,16 +25,21 @@ def main(argv=None):
     ap.add_argument("--ns", type=int, nargs="+", default=[25, 50, 100, 200, 400, 800, 1600, 3200])
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    print("| n | build [s] | k | warm solve [ms] | iterations | ms / iteration |")
-    print("|---|---|---|---|---|---|")
+    print("| n | build [s] | first step [s] | k | warm solve [ms] | iterations | ms / iteration |")
+    print("|---|---|---|---|---|---|---|")
     per = {1.0: [], 10.0: []}
     for n in args.ns:
         t0 = time.perf_counter()
         model = xec_nlp.XECModel(n=n)
         model.solve(1.0, 1.95)
         build = time.perf_counter() - t0
+        first = None
         for k in per:
             start = model.solve(1.05 * k, 1.95)
+            if first is None:
+                t1 = time.perf_counter()
+                model.solve(k, 1.95, warm_start=start)
+                first = time.perf_counter() - t1
             times, sol = [], None
             for _ in range(args.repeat):
                 t1 = time.perf_counter()
@@ -39,8 +47,8 @@ def main(argv=None):
                 times.append(time.perf_counter() - t1)
             t = statistics.median(times)
             per[k].append(t / sol.iterations)
-            print(f"| {n} | {build:.2f} | {k:g} | {1e3 * t:.1f} | {sol.iterations} | {1e3 * t / sol.iterations:.3f} |",
-                  flush=True)
+            print(f"| {n} | {build:.2f} | {first:.2f} | {k:g} | {1e3 * t:.1f} | {sol.iterations} "
+                  f"| {1e3 * t / sol.iterations:.3f} |", flush=True)
     ns = np.array(args.ns, dtype=float)
     for k, values in per.items():
         slope = np.polyfit(np.log(ns), np.log(values), 1)[0]

@@ -8,6 +8,7 @@ import pytest
 import xec_nlp
 from xec_nlp.cli import sweep_main
 from xec_nlp.continuation import _Axis, _predict, _secant_fraction, continuation
+from xec_nlp.ipopt import STEP_OPTIONS
 from xec_nlp.solution import ROW_FIELDS
 from xec_nlp.store import read_index
 
@@ -187,3 +188,20 @@ def test_bad_arguments_are_refused(capsys):
         continuation([1.0], model="jkr")
     with pytest.raises(ValueError, match="> 0"):
         continuation([1.0, -2.0])
+
+
+def test_step_solver_is_built_only_for_steps_and_agrees():
+    """A start from another solution runs on the step solver (STEP_OPTIONS), built on
+    first use; with the warm finish's own barrier it finds the same minimum."""
+    model = xec_nlp.XECModel(n=50)
+    assert model.step_options == STEP_OPTIONS == {"mu_init": 1e-12}
+    first = model.solve(1.0, 1.95)
+    assert "_step" not in model.__dict__  # a cold solve does not build it
+    step = model.solve(1.3, 1.95, warm_start=first)
+    assert "_step" in model.__dict__ and step.success
+    other = xec_nlp.XECModel(n=50, step_options={"mu_init": 1e-9})
+    assert other.step_options == {"mu_init": 1e-9}
+    again = other.solve(1.3, 1.95, warm_start=first)
+    cold = model.solve(1.3, 1.95)
+    assert step.energy == pytest.approx(cold.energy, abs=1e-9)
+    assert again.energy == pytest.approx(cold.energy, abs=1e-9)

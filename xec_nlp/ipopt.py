@@ -22,8 +22,9 @@ from . import kernels, problems
 #: k = 1e5, b = 1e10, same iterations without it), QAMD ordering in MUMPS
 #: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400)
 #: and no MUMPS scaling (``mumps_permuting_scaling = 0``, ``mumps_scaling = 0``:
-#: the same iterations on all 1296 cases, energies within 3e-11, 20-28 % less
-#: time at n = 400-1600, 9-12 % on warm steps at n = 200-800).
+#: the same iterations on all 1296 cases, energies within 3e-11; 7-21 % less
+#: time per solve at n = 200-800, ``scripts/bench_options.py``; 0-28 % on the
+#: grid's totals at n = 400-1600, whose runs vary by 10 %).
 COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
                 "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
                 "bound_relax_factor": 0.0, "mumps_pivot_order": 6,
@@ -43,10 +44,10 @@ WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_fa
 #: Such a start is a converged point of a neighbouring problem: IPOPT can start
 #: at the final barrier parameter instead of spending two iterations lowering it
 #: from 1e-9.  Measured on 40-point k-sweeps (``scripts/predictor.py
-#: --step-mu-init 1e-9 1e-12``, five (w, b/k) cases): 10-14 % fewer iterations
-#: at n = 200, -2 to 20 % at n = 800, energies within 1e-11; an iteration costs
-#: a few % more (smaller barrier, harder KKT systems), a step 8-14 % less time
-#: in the same run.  Not for the mesh-sequencing finish of a cold
+#: --step-mu-init 1e-9 1e-12``, five (w, b/k) cases): 10-13 % fewer iterations
+#: at n = 200, up to 22 % fewer at n = 800 (2 % more at w = 0.5), energies
+#: within 1e-11; an iteration costs a few % more, a step 8-9 % less time in
+#: the same run (the default sweep).  Not for the mesh-sequencing finish of a cold
 #: solve (its start is an interpolated coarse mesh): there it changed which of
 #: two nearby minima seven extreme cases of the stability grid (w = 1.999) end in.
 STEP_OPTIONS = {"mu_init": 1e-12}

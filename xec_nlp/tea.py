@@ -84,17 +84,29 @@ def energy_on_manifold(h, k, w, s=1.0):
 def nlp_start(nlp, p) -> np.ndarray:
     """Global start of the TEA NLP: the best of a grid of h on the volume
     manifold, by the model's own terms, inside the variable bounds."""
-    h = np.linspace(1e-3, 2.0, 400)
-    R = geometry.tea_radius(h)
-    a = np.sqrt(np.maximum(geometry.cap_contact_radius_sq(h, R), 0.0))
-    x = np.vstack([h, R, a])
-    inside = np.all((x >= nlp.lbx[:, None]) & (x < nlp.ubx[:, None]), axis=0)
-    energies = np.full(h.size, np.inf)
-    if inside.any():
-        terms = nlp.terms.map(int(inside.sum()))(x[:, inside], p)
+    x, inside, mapped = _start_grid(nlp)
+    energies = np.full(x.shape[1], np.inf)
+    if mapped is not None:
+        terms = mapped(x[:, inside], p)
         energies[inside] = np.sum(np.vstack([np.asarray(t).ravel() for t in terms]), axis=0)
     energies[~np.isfinite(energies)] = np.inf
     return x[:, int(np.argmin(energies))]
+
+
+def _start_grid(nlp):
+    """The grid of :func:`nlp_start`, which of its points lie inside the bounds, and
+    the terms mapped over those: built once per NLP (building the map took 0.9 ms,
+    three quarters of a solve)."""
+    cache = nlp.__dict__.get("_tea_start_grid")
+    if cache is None:
+        h = np.linspace(1e-3, 2.0, 400)
+        R = geometry.tea_radius(h)
+        a = np.sqrt(np.maximum(geometry.cap_contact_radius_sq(h, R), 0.0))
+        x = np.vstack([h, R, a])
+        inside = np.all((x >= nlp.lbx[:, None]) & (x < nlp.ubx[:, None]), axis=0)
+        mapped = nlp.terms.map(int(inside.sum())) if inside.any() else None
+        cache = nlp.__dict__["_tea_start_grid"] = (x, inside, mapped)
+    return cache
 
 
 def solve_manifold(params: Params, n_profile: int, t0: float, clock) -> Solution:
