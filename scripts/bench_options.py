@@ -1,10 +1,12 @@
 """Time IPOPT option sets against the current defaults, interleaved in one process.
 
-    python scripts/bench_options.py [--n 200] [--rounds 7] \
+    python scripts/bench_options.py [--n 200] [--rounds 7] [--step] \
         '{"mumps_scaling": 77, "mumps_permuting_scaling": 7}' ...
 
 Each argument is a JSON object of IPOPT options given to ``XECModel(n, **options)``
-(every stage); ``{}``, the current defaults, always comes first.  On the paper's
+(every stage), or with ``--step`` to ``XECModel(n, step_options=...)`` (only the
+solves started from another solution); ``{}``, the current defaults, always
+comes first.  On the paper's
 default sweep (w = 1.95, b = 3k, 40 k over 0.1-200, solved once by continuation
 for the starts) it times 11 warm steps (from the neighbouring solution, up and
 down the sweep) and 6 cold solves per model and round, the models taking turns
@@ -27,6 +29,7 @@ def main():
     ap.add_argument("options", nargs="*", help="JSON objects of IPOPT options")
     ap.add_argument("--n", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--step", action="store_true", help="the options are step options")
     args = ap.parse_args()
     sets = [{}] + [json.loads(text) for text in args.options]
     ks = np.geomspace(0.1, 200, 40)
@@ -36,7 +39,8 @@ def main():
     colds = [k for _, k in steps[::2]]
     models = []
     for options in sets:
-        model = xec_nlp.XECModel(n=args.n, **options)
+        model = (xec_nlp.XECModel(n=args.n, step_options=options) if args.step
+                 else xec_nlp.XECModel(n=args.n, **options))
         model.solve(ks[20], 1.95, warm_start=sweep[19])  # builds every solver it uses
         models.append(model)
     warm_t = [[] for _ in models]
@@ -52,7 +56,8 @@ def main():
             if r == 0:
                 iterations[i] = [sum(s.iterations for s in warm), sum(s.iterations for s in cold)]
                 energies[i] = [s.energy for s in warm + cold]
-    print(f"n = {args.n}, {len(steps)} warm steps and {len(colds)} cold solves, "
+    kind = "step options" if args.step else "options"
+    print(f"{kind}; n = {args.n}, {len(steps)} warm steps and {len(colds)} cold solves, "
           f"medians of {args.rounds} rounds\n")
     print("| options | warm steps [ms] | iterations | cold solves [ms] | iterations "
           "| vs defaults (warm, cold) | max abs dU |")

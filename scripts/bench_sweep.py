@@ -15,8 +15,8 @@ ratio of the warm steps' solver time to the cold solves of the same points
 With ``--repeat`` every walk and the cold solves run that many times in turn
 and each time is the median (the machine's load moves single runs by 20 %).
 """
-import statistics
 import argparse
+import statistics
 import time
 
 import numpy as np

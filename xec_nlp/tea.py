@@ -95,8 +95,8 @@ def nlp_start(nlp, p) -> np.ndarray:
 
 def _start_grid(nlp):
     """The grid of :func:`nlp_start`, which of its points lie inside the bounds, and
-    the terms mapped over those: built once per NLP (building the map took 0.9 ms,
-    three quarters of a solve)."""
+    the terms mapped over those: built once per NLP (building the map anew cost
+    about 0.4 ms of every solve)."""
     cache = nlp.__dict__.get("_tea_start_grid")
     if cache is None:
         h = np.linspace(1e-3, 2.0, 400)
