@@ -2,6 +2,7 @@
 
     python scripts/predictor.py [--ns 50 200 800] [--fractions 1 0.75 0.5 0.25 0]
                                 [--meniscus] [--step-mu-init 1e-9 1e-12]
+                                [--step-options '{"recalc_y": "yes"}' ...]
 
 40-point k-sweeps over 0.1-200 (the paper's range) at five (w, b/k) cases, each
 walked with the predictor taking a fraction of the secant step (1: the full
@@ -14,9 +15,11 @@ find the same minima).  ``--meniscus`` walks ``MeniscusModel(n)`` instead
 (n = 25 and 50 unless ``--ns`` is given).  ``--step-mu-init`` repeats every
 row with IPOPT's initial barrier parameter of the steps set to each value
 (``XECModel(step_options={"mu_init": ...})``; the default is
-``xec_nlp.ipopt.STEP_OPTIONS``).
+``xec_nlp.ipopt.STEP_OPTIONS``); ``--step-options`` does the same with whole
+JSON objects of step options.
 """
 import argparse
+import json
 
 import numpy as np
 
@@ -47,24 +50,27 @@ def main():
     ap.add_argument("--fractions", type=float, nargs="+", default=[1.0, 0.75, 0.5, 0.25, 0.0])
     ap.add_argument("--nk", type=int, default=40)
     ap.add_argument("--meniscus", action="store_true")
-    ap.add_argument("--step-mu-init", type=float, nargs="+", default=[None])
+    ap.add_argument("--step-mu-init", type=float, nargs="+", default=[])
+    ap.add_argument("--step-options", type=json.loads, nargs="+", default=[],
+                    help="JSON objects of IPOPT step options")
     args = ap.parse_args()
-    if args.meniscus and args.step_mu_init != [None]:
-        ap.error("--step-mu-init is an option of the full-profile XECModel, not of --meniscus")
+    steps = [{"mu_init": mu} for mu in args.step_mu_init] + args.step_options or [None]
+    if args.meniscus and steps != [None]:
+        ap.error("step options belong to the full-profile XECModel, not to --meniscus")
     ns = args.ns or ([25, 50] if args.meniscus else [50, 200, 800])
     ks = np.geomspace(0.1, 200, args.nk)
     head = " | ".join(f"f = {f:g}" for f in args.fractions)
     print("warm-step iterations, mean / max (warm-step solver time [s]); "
           "f: fraction of the secant step")
     print()
-    print(f"| model | n | step mu_init | w | b/k | {head} | max abs dU |")
+    print(f"| model | n | step options | w | b/k | {head} | max abs dU |")
     print("|" + "---|" * (6 + len(args.fractions)))
-    for n, mu in [(n, mu) for n in ns for mu in args.step_mu_init]:
+    for n, step in [(n, step) for n in ns for step in steps]:
         if args.meniscus:
             model, name, mu_text = MeniscusModel(n), "meniscus", "-"
         else:
-            model = xec_nlp.XECModel(n=n, step_options=None if mu is None else {"mu_init": mu})
-            name, mu_text = "profile", f"{model.step_options['mu_init']:g}"
+            model = xec_nlp.XECModel(n=n, step_options=step)
+            name, mu_text = "profile", json.dumps(model.step_options)
         model.solve(1.0, 1.95)  # build outside the timed walks
         for w, b_over_k in CASES:
             cells, dev = row(model, ks, w, b_over_k, args.fractions)
