@@ -152,7 +152,12 @@ class MeniscusModel:
         last arcs hug the sphere, a spurious minimum a warm start can fall into
         (measured 1e-6 above the true one after a large step in k, with multipliers
         0.05-0.15 on the last arcs; at true solutions they stay below 1e-4); a cold
-        start, which finds the detach point on a full profile, does not."""
+        start, which finds the detach point on a full profile, does not.  On the
+        paper's sweep (w = 1.95, n = 50) half the warm steps below k = 0.7 land there,
+        with multipliers 1.3-2.6e-3 and energies 1.5-2.4e-7 *below* the continuum
+        reference (:func:`xec_nlp.reference.solve_reference`), where the cold path
+        gives +1.5e-9: an artefact of the mesh either way, and those steps cost a
+        cold solve."""
         lam = res["lam_g"][self.nlp.g_blocks["arcs"]]
         return bool(abs(lam).max() > 1e-3)
 
