@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import problems
+from xec_nlp import problems, starts
 
 
 def central_gradient(f, x, eps):
@@ -99,7 +99,7 @@ def test_compiled_and_sx_hessians_agree():
         compiled = nlp.derivatives("compiled")["hess_lag"]
         sx = nlp.derivatives("sx")["hess_lag"]
         assert nlp.hessian_path == {"compiled": "compiled", "sx": "sx"}
-        base = problems.xec_guess_from_cap(nlp.layout, 1.1, 1.35)
+        base = starts.xec_guess_from_cap(nlp.layout, 1.1, 1.35)
         points = [(base + 1e-2 * rng.standard_normal(nlp.layout.nx), [2.0, 1.9, 1.3, 6.0],
                    rng.uniform(0.5, 2), rng.standard_normal(nlp.layout.ng)) for _ in range(3)]
         sol = xec_nlp.solve_xec(2.0, 1.9, n=n)

@@ -37,8 +37,9 @@ import numpy as np
 from . import geometry
 from .geometry import SPHERE_VOLUME
 from .terms import elastic_name
-from .problems import (NLP, Layout, _blocks, _bounds, _custom, _node_positions, _term_expressions,
+from .problems import (NLP, Layout, _blocks, _bounds, _custom, _term_expressions,
                        mesh_fractions)
+from .starts import node_positions
 
 CONSTRAINTS = ("foot", "dv", "cap", "segments", "exclusion", "arcs", "monotone")
 INEQUALITIES = ("exclusion", "arcs", "monotone")
@@ -164,7 +165,7 @@ def guess_from_profile(layout: Layout, profile, h, R, a, dV, rel_tol=1e-6):
     men = men.copy()
     men[-1] = (rho_d, z_d)
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(men, axis=0).T))])
-    nodes = _node_positions(layout.fractions) * arc[-1]
+    nodes = node_positions(layout.fractions) * arc[-1]
     rho = np.interp(nodes, arc, men[:, 0])
     z = np.maximum.accumulate(np.clip(np.interp(nodes, arc, men[:, 1]), 0.0, z_d))
     return _pack(layout, rho, z, phi=phi, h=h, R=R, a=a, dV=dV)
@@ -193,7 +194,7 @@ def transfer(coarse: Layout, x_coarse, lam_g_coarse, fine: Layout):
     x_coarse = np.asarray(x_coarse, dtype=float).ravel()
     lam = np.asarray(lam_g_coarse, dtype=float).ravel()
     prof = full_profile(coarse, x_coarse, cap_points=0)
-    s_c, s_f = _node_positions(coarse.fractions), _node_positions(fine.fractions)
+    s_c, s_f = node_positions(coarse.fractions), node_positions(fine.fractions)
     rho = np.interp(s_f, s_c, prof[:, 0])
     z = np.maximum.accumulate(np.interp(s_f, s_c, prof[:, 1]))
     x0 = _pack(fine, rho, z, **{name: coarse.scalar(x_coarse, name)

@@ -2,8 +2,8 @@
 
 Room: *problem*.  This module turns parameters, geometry and energy into a
 symbolic NLP (decision vector ``x``, parameters ``p``, objective ``f``,
-constraints ``g`` and their bounds), builds initial guesses and maps a
-solution from one mesh to another.  It never calls IPOPT.
+constraints ``g`` and their bounds).  It never calls IPOPT; initial guesses and
+the map of a solution from one mesh to another are in :mod:`xec_nlp.starts`.
 
 XEC discretisation (``n`` segments, vertices ``i = 0 .. n``)
 --------------------------------------------------------------
@@ -342,65 +342,3 @@ def xec_problem(n: int = 200, grading: float = 0.0, terms=None) -> NLP:
         terms=ca.Function("xec_terms", [x, p], terms_out, ["x", "p"], names),
         hessian_split=split, custom_terms=_custom(terms), elastic=elastic_name(terms),
     )
-
-
-def _pack_xec(layout: Layout, rho, z, h, R, a, dV) -> np.ndarray:
-    x = np.zeros(layout.nx)
-    x[layout.blocks["rho"]] = rho[:-1]
-    x[layout.blocks["z"]] = z[1:-1]
-    for name, value in (("h", h), ("R", R), ("a", a), ("dV", dV)):
-        x[layout.blocks[name]] = value
-    return x
-
-
-def _node_positions(fractions) -> np.ndarray:
-    return np.concatenate([[0.0], np.cumsum(fractions)])
-
-
-def _lay_on_sphere(rho, z, h, R):
-    """Push vertices that lie inside the cap's sphere radially onto it."""
-    c = h - R
-    r = np.hypot(rho, z - c)
-    scale = np.maximum(R / np.maximum(r, 1e-300), 1.0)
-    scale[-1] = 1.0
-    rho, z = rho * scale, c + (z - c) * scale
-    z[0], z[-1], rho[-1] = 0.0, h, 0.0
-    return rho, np.maximum.accumulate(np.clip(z, 0.0, h))
-
-
-def xec_guess_from_cap(layout: Layout, h: float, R: float) -> np.ndarray:
-    """Initial XEC vector: the profile laid on the cap ``(h, R)`` at the mesh
-    fractions, no foot."""
-    phi = geometry.macro_contact_angle(h, R) * (1.0 - _node_positions(layout.fractions))
-    c = h - R
-    rho, z = _lay_on_sphere(R * np.sin(phi), c + R * np.cos(phi), h, R)
-    a = math.sqrt(max(geometry.cap_contact_radius_sq(h, R), 0.0))
-    return _pack_xec(layout, rho, z, h, R, a, 0.0)
-
-
-def xec_transfer(coarse: Layout, x_coarse, lam_g_coarse, fine: Layout):
-    """Map a solution of one XEC mesh onto another (mesh sequencing).
-
-    Vertices are interpolated along the profile at the fine mesh's node
-    positions and laid back onto the cap where interpolation cut inside it.
-    Multipliers of the scalar constraints carry over; exclusion multipliers
-    (forces per vertex) are interpolated and rescaled by the segment count.
-
-    Returns
-    -------
-    x0, lam_g0 : numpy.ndarray
-        Primal and constraint-multiplier guesses for ``fine``.
-    """
-    x_coarse = np.asarray(x_coarse, dtype=float).ravel()
-    lam_g_coarse = np.asarray(lam_g_coarse, dtype=float).ravel()
-    prof = coarse.profile(x_coarse)
-    s_c, s_f = _node_positions(coarse.fractions), _node_positions(fine.fractions)
-    h, R, a, dV = (coarse.scalar(x_coarse, name) for name in ("h", "R", "a", "dV"))
-    rho, z = _lay_on_sphere(np.interp(s_f, s_c, prof[:, 0]), np.interp(s_f, s_c, prof[:, 1]), h, R)
-    x0 = _pack_xec(fine, rho, z, h, R, a, dV)
-    lam = np.zeros(fine.ng)
-    for name in ("volume", "foot", "cap"):
-        lam[fine.g_blocks[name]] = lam_g_coarse[coarse.g_blocks[name]]
-    ex_c = lam_g_coarse[coarse.g_blocks["exclusion"]]
-    lam[fine.g_blocks["exclusion"]] = np.interp(s_f[:-1], s_c[:-1], ex_c) * coarse.n / fine.n
-    return x0, lam

@@ -20,7 +20,7 @@ import math
 import threading
 import time
 
-from . import kernels, problems, tea
+from . import kernels, problems, starts, tea
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
 from .ipopt import merged_options as _ipopt_options
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
@@ -233,25 +233,25 @@ class XECModel:
         if ws.x.size == self.nlp.nx and ws.grading == self.grading:
             return self._step.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
         src = problems.xec_layout(ws.n, ws.grading)
-        x0, lam_g0 = problems.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
+        x0, lam_g0 = starts.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
         return self._warm.run(x0, p, lam_g0, fixed=fix)
 
     def _cold_path(self, params: Params, p, fix):
         tea = self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
         cold = self._cold
-        res = cold.run(problems.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p, fixed=fix)
+        res = cold.run(starts.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p, fixed=fix)
         # IPOPT iterations of every stage (the closed-form TEA start spends none)
         iterations = res["iterations"] + (tea.iterations if self.tea.method == "ipopt" else 0)
         if self.coarse_n == self.n or not res["success"]:
             if self.coarse_n == self.n:
                 return res, iterations
             # coarse stage failed: a cold solve of the fine mesh from the cap itself
-            fine = self._fine_cold.run(problems.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R),
+            fine = self._fine_cold.run(starts.xec_guess_from_cap(self.nlp.layout, tea.h, tea.R),
                                        p, fixed=fix)
             return fine, iterations + fine["iterations"]
         layout, x, lam = cold.nlp.layout, res["x"], res["lam_g"]
         for solver in self._levels + [self._warm]:
-            x0, lam0 = problems.xec_transfer(layout, x, lam, solver.nlp.layout)
+            x0, lam0 = starts.xec_transfer(layout, x, lam, solver.nlp.layout)
             res = solver.run(x0, p, lam0, fixed=fix)
             iterations += res["iterations"]
             if res["success"]:
