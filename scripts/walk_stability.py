@@ -1,10 +1,12 @@
 """Continuation on stiff and extreme cases: walks against cold solves (issue #11).
 
-    python scripts/walk_stability.py [--ns 100 400] [--check-n 1600] [--out DIR]
+    python scripts/walk_stability.py [--ns 100 400] [--per-decade 1] [--check-n 1600]
+                                     [--out DIR]
 
-The stability grid's k values (1e-3 .. 1e5, a decade a step) walked by
-continuation at every w in {0.2, 0.5, 1, 1.5, 1.95, 1.999} and b/k in
-{0.1, 1, 10, 1e3, 1e5}, each point also solved cold, on the same model.  Both
+The stability grid's k values (1e-3 .. 1e5, a decade a step; ``--per-decade N``
+walks N steps a decade and compares at the decades) walked by continuation at
+every w in {0.2, 0.5, 1, 1.5, 1.95, 1.999} and b/k in {0.1, 1, 10, 1e3, 1e5},
+each decade point also solved cold, on the same model.  Both
 are converged KKT points; where their energies differ by more than 1e-6
 (relative to max(1, |U|)) the two found different local minima of the
 discretised problem, and the point is solved cold again on a ``--check-n``
@@ -36,6 +38,7 @@ def rel(a, b):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ns", type=int, nargs="+", default=[100, 400])
+    ap.add_argument("--per-decade", type=int, default=1)
     ap.add_argument("--check-n", type=int, default=1600)
     ap.add_argument("--out")
     args = ap.parse_args()
@@ -46,14 +49,16 @@ def main():
         writer = csv.DictWriter(fh, fieldnames=FIELDS)
         writer.writeheader()
     check = xec_nlp.XECModel(n=args.check_n)
+    walk_ks = np.geomspace(KS[0], KS[-1], (len(KS) - 1) * args.per_decade + 1)
+    walk_ks[::args.per_decade] = KS  # the decades exactly
     summary, differing = [], []
     for n in args.ns:
         model = xec_nlp.XECModel(n=n)
         rows = []
         for w in WS:
             for bk in BK:
-                walk = continuation(KS, w=w, b_over_k=bk, solver=model)
-                for sol in walk:
+                walk = continuation(walk_ks, w=w, b_over_k=bk, solver=model)
+                for sol in list(walk)[::args.per_decade]:
                     k = sol.params.k
                     cold = model.solve(k, w, b=bk * k, raise_on_failure=False)
                     row = {"n": n, "k": k, "w": w, "b_over_k": bk, "walk_success": sol.success,

@@ -205,3 +205,35 @@ def test_step_solver_is_built_only_for_steps_and_agrees():
     cold = model.solve(1.3, 1.95)
     assert step.energy == pytest.approx(cold.energy, abs=1e-9)
     assert again.energy == pytest.approx(cold.energy, abs=1e-9)
+
+
+def test_largest_turn():
+    from xec_nlp.geometry import largest_turn
+    assert largest_turn([[0, 0], [1, 0], [2, 0]]) == pytest.approx(0.0)
+    assert largest_turn([[0, 0], [1, 0], [1, 1]]) == pytest.approx(math.pi / 2)
+    assert largest_turn([[0, 0], [1, 0], [0.5, 0.0]]) == pytest.approx(math.pi)
+    assert largest_turn([[0, 0], [1, 0], [1, 0], [1, 1]]) == pytest.approx(0.0)  # no angle at a repeat
+
+
+def _stiff_wetting_walk(model):
+    """A walk up to k = 1e5 near complete wetting with a thin foot: on 100 segments it
+    used to drift into folded profiles far below the cold solves."""
+    return continuation(list(np.geomspace(1e-3, 1e5, 81)), w=1.999, b_over_k=1e5, solver=model)
+
+
+def test_folded_warm_steps_are_solved_cold(monkeypatch):
+    from xec_nlp import geometry, solver
+    model = xec_nlp.XECModel(n=100)
+    walk = _stiff_wetting_walk(model)
+    assert walk.all_succeeded
+    assert any(any("folded" in note for note in s.notes) for s in walk)
+    assert max(geometry.largest_turn(s.profile) for s in walk) <= solver.FOLD_TURN
+    for sol in walk:
+        if sol.params.k >= 100:
+            cold = model.solve(sol.params.k, 1.999, b=sol.params.b)
+            assert sol.energy == pytest.approx(cold.energy, rel=1e-6)
+    # without the check the same walk ends 4x below the cold solve at k = 1e5
+    monkeypatch.setattr(solver, "FOLD_TURN", 10.0)
+    unchecked = _stiff_wetting_walk(model)[-1]
+    cold = model.solve(1e5, 1.999, b=1e10)
+    assert unchecked.energy < 2 * cold.energy < 0

@@ -159,3 +159,19 @@ def profile_volume(rho, z):
     """Volume enclosed by the profile's surface of revolution and the substrate
     (curvature-corrected)."""
     return math.pi * float(np.sum(corrected_volume_terms(rho, z)))
+
+
+def largest_turn(profile) -> float:
+    """The largest angle [rad] by which a polyline profile ``(n + 1, 2)`` turns at
+    a vertex (NumPy).  A smooth free surface on a mesh of >= 8 segments turns by
+    well under 90 degrees at every vertex; a turn beyond it is a fold (the
+    profile doubles back on itself), which the curvature-corrected sums price
+    wrongly, so a folded state is an artefact of the mesh, not an equilibrium."""
+    d = np.diff(np.asarray(profile, dtype=float), axis=0)
+    lengths = np.hypot(d[:, 0], d[:, 1])
+    ok = (lengths[1:] > 0) & (lengths[:-1] > 0)
+    if not ok.any():
+        return 0.0
+    cos = np.sum(d[1:] * d[:-1], axis=1)[ok] / (lengths[1:] * lengths[:-1])[ok]
+    return float(np.arccos(np.clip(cos, -1.0, 1.0)).max())
+

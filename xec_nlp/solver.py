@@ -20,7 +20,7 @@ import math
 import threading
 import time
 
-from . import kernels, problems, starts, tea
+from . import geometry, kernels, problems, starts, tea
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
 from .ipopt import merged_options as _ipopt_options
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
@@ -30,6 +30,11 @@ from .terms import HERTZ, is_default, model_terms
 
 
 _tea_energy_on_manifold = tea.energy_on_manifold
+
+#: A profile turning by more than this at a vertex [rad] is folded (see
+#: :meth:`XECModel._folded`): 90 degrees, where a smooth surface on the coarsest
+#: allowed mesh (8 segments) turns by at most about 25.
+FOLD_TURN = math.pi / 2
 
 
 class TEAModel:
@@ -218,15 +223,30 @@ class XECModel:
         if params.incompressible:
             return self._solve_incompressible(params, t0, raise_on_failure)
         p = _param_vector(self.nlp, params)
-        iterations, res = 0, None
+        iterations, res, notes = 0, None, []
         if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
             res = self._from_solution(warm_start, p, fix)
             iterations += res["iterations"]
+            if res["success"] and self._folded(res):
+                res = None
+                notes.append(f"the warm start ended in a folded profile (turning by more than "
+                             f"{math.degrees(FOLD_TURN):.0f} degrees at a vertex, a mesh "
+                             f"artefact): solved cold")
         if res is None or not res["success"]:
             res, its = self._cold_path(params, p, fix)
             iterations += its
         sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
+        sol.notes.extend(notes)
         return _finish(sol, raise_on_failure)
+
+    def _folded(self, res) -> bool:
+        """True when the profile of ``res`` folds (:func:`geometry.largest_turn` above
+        :data:`FOLD_TURN`).  Measured: walks along k at k >= 1000 with w >= 1.95 or
+        b/k >= 1000 drift into profiles whose first segments double back on the
+        glass, lower than the cold solve and than the mesh-converged energy (up to
+        4x at n = 100), with contact radii up to twice too large; no cold solve of
+        the stability grid folds (``scripts/walk_stability.py``)."""
+        return geometry.largest_turn(self.nlp.layout.profile(res["x"])) > FOLD_TURN
 
     def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
