@@ -237,3 +237,10 @@ def test_folded_warm_steps_are_solved_cold(monkeypatch):
     unchecked = _stiff_wetting_walk(model)[-1]
     cold = model.solve(1e5, 1.999, b=1e10)
     assert unchecked.energy < 2 * cold.energy < 0
+
+
+def test_a_folded_final_state_is_named(monkeypatch):
+    from xec_nlp import solver
+    monkeypatch.setattr(solver, "FOLD_TURN", 0.0)  # every profile "folds"
+    sol = xec_nlp.XECModel(n=50).solve(1.0, 1.95)
+    assert sol.success and any("profile folds" in note for note in sol.notes)

@@ -237,6 +237,9 @@ class XECModel:
             iterations += its
         sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
         sol.notes.extend(notes)
+        if res["success"] and self._folded(res):  # not seen on the stability grid; say so if it is
+            sol.notes.append("the profile folds (a vertex turns by more than 90 degrees): a mesh "
+                             "artefact, the energy may lie below the true one; refine the mesh")
         return _finish(sol, raise_on_failure)
 
     def _folded(self, res) -> bool:
