@@ -3,8 +3,9 @@
 Grid: k in [1e-3, 1e5] (9 decades), w in {0.2, 0.5, 1.0, 1.5, 1.95, 1.999},
 b/k in {0.1, 1, 10, 1e3, 1e5, inf}, n in {25, 100, 400, 1600}.  For each case:
 success, iterations, final constraint violation and KKT residual (evaluated
-independently of IPOPT), U against the TEA bound, and whether the result lies
-on the spurious h -> 0 branch.  Writes stability.csv (incrementally),
+independently of IPOPT), U against the TEA bound, whether the result lies
+on the spurious h -> 0 branch, and the largest angle by which the profile turns
+at a vertex (above 90 degrees it folds, see ``xec_nlp.solver.FOLD_TURN``).  Writes stability.csv (incrementally),
 stability.md (success rate by region) and stability_iterations.png (heat map
 of mean iterations over (k, w)).
 
@@ -19,6 +20,7 @@ import time
 import numpy as np
 
 import xec_nlp
+from xec_nlp import geometry
 from xec_nlp.progress import progress
 from xec_nlp.landscape import kkt_residuals
 
@@ -27,7 +29,8 @@ WS = [0.2, 0.5, 1.0, 1.5, 1.95, 1.999]
 BK = [0.1, 1.0, 10.0, 1e3, 1e5, math.inf]
 FIELDS = ["n", "k", "w", "b_over_k", "success", "status", "iterations", "seconds", "energy",
           "tea_energy", "above_tea", "spurious", "constraint_violation", "stationarity",
-          "complementarity", "h", "R", "contact_radius", "foot_volume", "error"]
+          "complementarity", "h", "R", "contact_radius", "foot_volume", "largest_turn_deg",
+          "error"]
 
 
 def run_case(model, k, w, bk, tea):
@@ -42,7 +45,8 @@ def run_case(model, k, w, bk, tea):
             "seconds": time.perf_counter() - t0, "energy": sol.energy, "tea_energy": tea.energy,
             "above_tea": sol.energy - tea.energy, "spurious": bool(sol.h < 1e-3 or sol.R > 100 * max(tea.R, 1.0)),
             **res, "h": sol.h, "R": sol.R, "contact_radius": sol.contact_radius,
-            "foot_volume": sol.foot_volume, "error": ""}
+            "foot_volume": sol.foot_volume,
+            "largest_turn_deg": math.degrees(geometry.largest_turn(sol.profile)), "error": ""}
 
 
 def main(argv=None):
@@ -107,8 +111,9 @@ def _rate(rows):
 
 
 def report(rows, args):
-    lines = ["| n | k <= 1e-2 | 0.1 <= k <= 10 | k >= 100 | w <= 0.5 | w >= 1.95 | b/k >= 1e5 | all | max iterations | max constraint viol. | max stationarity |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| n | k <= 1e-2 | 0.1 <= k <= 10 | k >= 100 | w <= 0.5 | w >= 1.95 | b/k >= 1e5 | all "
+             "| max iterations | max constraint viol. | max stationarity | largest turn [deg] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for n in args.ns:
         sub = [r for r in rows if r["n"] == n]
         regions = [
@@ -118,8 +123,9 @@ def report(rows, args):
         its = [r.get("iterations", 0) for r in sub]
         cv = max(r.get("constraint_violation", 0) for r in sub)
         st = max(r.get("stationarity", 0) for r in sub)
+        turn = max(r.get("largest_turn_deg", 0) for r in sub)
         lines.append(f"| {n} | " + " | ".join(_rate(g) for g in regions)
-                     + f" | {max(its)} | {cv:.1e} | {st:.1e} |")
+                     + f" | {max(its)} | {cv:.1e} | {st:.1e} | {turn:.0f} |")
     failures = [r for r in rows if classify(r) == "fail"]
     mesh = [r for r in rows if classify(r) == "mesh"]
     lines.append("")

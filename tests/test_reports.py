@@ -23,6 +23,7 @@ def test_stability_report_tiny_grid(tmp_path):
     assert all(r["success"] == "True" for r in rows)
     assert all(float(r["constraint_violation"]) < 1e-6 for r in rows)
     assert all(r["spurious"] == "False" for r in rows)
+    assert all(0 <= float(r["largest_turn_deg"]) < 90 for r in rows)  # no folded profile
     assert "Failures: 0" in (out / "stability.md").read_text()
     assert (out / "stability_iterations.png").stat().st_size > 0
     assert "| 25 |" in res.stdout
