@@ -5,7 +5,7 @@ b/k in {0.1, 1, 10, 1e3, 1e5, inf}, n in {25, 100, 400, 1600}.  For each case:
 success, iterations, final constraint violation and KKT residual (evaluated
 independently of IPOPT), U against the TEA bound, whether the result lies
 on the spurious h -> 0 branch, and the largest angle by which the profile turns
-at a vertex (above 90 degrees it folds, see ``xec_nlp.solver.FOLD_TURN``).  Writes stability.csv (incrementally),
+at a vertex (above 90 degrees it folds, see ``xec_nlp.outcome.FOLD_TURN``).  Writes stability.csv (incrementally),
 stability.md (success rate by region) and stability_iterations.png (heat map
 of mean iterations over (k, w)).
 

@@ -222,25 +222,25 @@ def _stiff_wetting_walk(model):
 
 
 def test_folded_warm_steps_are_solved_cold(monkeypatch):
-    from xec_nlp import geometry, solver
+    from xec_nlp import geometry, outcome
     model = xec_nlp.XECModel(n=100)
     walk = _stiff_wetting_walk(model)
     assert walk.all_succeeded
     assert any(any("folded" in note for note in s.notes) for s in walk)
-    assert max(geometry.largest_turn(s.profile) for s in walk) <= solver.FOLD_TURN
+    assert max(geometry.largest_turn(s.profile) for s in walk) <= outcome.FOLD_TURN
     for sol in walk:
         if sol.params.k >= 100:
             cold = model.solve(sol.params.k, 1.999, b=sol.params.b)
             assert sol.energy == pytest.approx(cold.energy, rel=1e-6)
     # without the check the same walk ends 4x below the cold solve at k = 1e5
-    monkeypatch.setattr(solver, "FOLD_TURN", 10.0)
+    monkeypatch.setattr(outcome, "FOLD_TURN", 10.0)
     unchecked = _stiff_wetting_walk(model)[-1]
     cold = model.solve(1e5, 1.999, b=1e10)
     assert unchecked.energy < 2 * cold.energy < 0
 
 
 def test_a_folded_final_state_is_named(monkeypatch):
-    from xec_nlp import solver
-    monkeypatch.setattr(solver, "FOLD_TURN", 0.0)  # every profile "folds"
+    from xec_nlp import outcome
+    monkeypatch.setattr(outcome, "FOLD_TURN", 0.0)  # every profile "folds"
     sol = xec_nlp.XECModel(n=50).solve(1.0, 1.95)
     assert sol.success and any("profile folds" in note for note in sol.notes)

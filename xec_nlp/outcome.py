@@ -53,6 +53,27 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
     )
 
 
+#: A profile turning by more than this at a vertex [rad] is folded (:func:`folded`):
+#: 90 degrees.  A cap on 8 segments turns by about 25 at a vertex; where a tiny
+#: foot meets a stiff cap the cold solves of the stability grid turn by up to 87
+#: (n = 25 to 1600, ``scripts/stability.py``'s ``largest_turn_deg``), none by more.
+FOLD_TURN = math.pi / 2
+
+
+def folded(nlp, res) -> bool:
+    """True when the profile of the run ``res`` folds (:func:`geometry.largest_turn`
+    above :data:`FOLD_TURN`), which the XEC model treats as a mesh artefact: walks
+    along k at k >= 1000 with w >= 1.95 or b/k >= 1000 used to drift into profiles
+    whose first segments double back on the glass, lower than the cold solve and
+    than the mesh-converged energy (up to 4x at n = 100), with contact radii up to
+    twice too large (``scripts/walk_stability.py --per-decade 10``)."""
+    return geometry.largest_turn(nlp.layout.profile(res["x"])) > FOLD_TURN
+
+
+def fold_text() -> str:
+    return f"a vertex turns by more than {math.degrees(FOLD_TURN):.0f} degrees, a mesh artefact"
+
+
 def laplace_pressure(nlp, lam_g) -> float:
     """``-dU/dV`` of the volume the free surface encloses, from its constraint's multiplier
     (the meniscus transcription has it, with the opposite sign, in its ``dv`` row)."""

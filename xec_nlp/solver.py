@@ -20,9 +20,10 @@ import math
 import threading
 import time
 
-from . import geometry, kernels, problems, starts, tea
+from . import kernels, problems, starts, tea
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
 from .ipopt import merged_options as _ipopt_options
+from .outcome import fold_text, folded
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
 from .params import Params
 from .solution import Solution
@@ -30,18 +31,6 @@ from .terms import HERTZ, is_default, model_terms
 
 
 _tea_energy_on_manifold = tea.energy_on_manifold
-
-#: A profile turning by more than this at a vertex [rad] is folded (see
-#: :meth:`XECModel._folded`): 90 degrees.  A cap on 8 segments turns by about 25
-#: at a vertex; where a tiny foot meets a stiff cap the cold solves of the
-#: stability grid turn by up to 87 (n = 25 to 1600, ``scripts/stability.py``'s
-#: ``largest_turn_deg``), none by more than 90.
-FOLD_TURN = math.pi / 2
-
-
-def _fold_text() -> str:
-    return (f"a vertex turns by more than {math.degrees(FOLD_TURN):.0f} degrees, a mesh artefact")
-
 
 class TEAModel:
     """The TEA model (spherical cap of fixed volume).
@@ -233,27 +222,18 @@ class XECModel:
         if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
             res = self._from_solution(warm_start, p, fix)
             iterations += res["iterations"]
-            if res["success"] and self._folded(res):
+            if res["success"] and folded(self.nlp, res):
                 res = None
-                notes.append(f"the warm start ended in a folded profile ({_fold_text()}): solved cold")
+                notes.append(f"the warm start ended in a folded profile ({fold_text()}): solved cold")
         if res is None or not res["success"]:
             res, its = self._cold_path(params, p, fix)
             iterations += its
         sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
         sol.notes.extend(notes)
-        if res["success"] and self._folded(res):  # not seen on the stability grid; say so if it is
-            sol.notes.append(f"the profile folds ({_fold_text()}); its energy may lie below the true "
+        if res["success"] and folded(self.nlp, res):  # not seen on the stability grid
+            sol.notes.append(f"the profile folds ({fold_text()}); its energy may lie below the true "
                              f"one: refine the mesh")
         return _finish(sol, raise_on_failure)
-
-    def _folded(self, res) -> bool:
-        """True when the profile of ``res`` folds (:func:`geometry.largest_turn` above
-        :data:`FOLD_TURN`).  Measured: walks along k at k >= 1000 with w >= 1.95 or
-        b/k >= 1000 drift into profiles whose first segments double back on the
-        glass, lower than the cold solve and than the mesh-converged energy (up to
-        4x at n = 100), with contact radii up to twice too large
-        (``scripts/walk_stability.py --per-decade 10``)."""
-        return geometry.largest_turn(self.nlp.layout.profile(res["x"])) > FOLD_TURN
 
     def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
