@@ -166,12 +166,14 @@ def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
                     executor=None, show_progress=None, verbose=True) -> ProfileLibrary:
     """The library ``xec-fit`` uses (k 0.05-500, w 1.0-1.98, n = 100), built
     once and cached as ``<cache_dir()>/library-<hash>.npz`` (the hash covers
-    the grid, ``n``, ``b/k``, the package version and the solver's IPOPT options)."""
+    the grid, ``n``, ``b/k``, the package version, the solver's IPOPT options and
+    the continuation's secant fraction)."""
     from .. import __version__
-    from ..solver import COLD_OPTIONS, WARM_OPTIONS
+    from ..solver import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, XECModel
     b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
     key = repr((tuple(np.round(ks, 10)), tuple(np.round(ws, 10)), int(n), round(b_over_k, 12),
-                __version__, sorted(COLD_OPTIONS.items()), sorted(WARM_OPTIONS.items())))
+                __version__, sorted(COLD_OPTIONS.items()), sorted(WARM_OPTIONS.items()),
+                sorted(STEP_OPTIONS.items()), XECModel.secant_fraction))
     path = os.path.join(cache_dir(), f"library-{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz")
     if os.path.exists(path):
         try:
