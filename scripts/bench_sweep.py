@@ -48,7 +48,9 @@ def main():
                     sols = list(continuation(ks, solver=model,
                                              predictor=True if mode == "continuation" else 1.0))
                 runs[mode].append((sols, time.perf_counter() - t0))
-        start = int(np.argmax([s.iterations for s in runs["continuation"][0][0]]))  # the cold point
+        # the point solved cold costs most (not Sweep.start: bench_against.py runs this
+        # script on releases that predate it)
+        start = int(np.argmax([s.iterations for s in runs["continuation"][0][0]]))
         cold_rest = statistics.median(sum(s.wall_time for i, s in enumerate(sols) if i != start)
                                       for sols, _ in runs["cold"])
         for mode, results in runs.items():

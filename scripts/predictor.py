@@ -32,11 +32,10 @@ CASES = [(1.95, 3.0), (1.5, 3.0), (1.0, 3.0), (0.5, 3.0), (1.95, 100.0)]
 
 def row(model, ks, w, b_over_k, fractions):
     """Cells "mean / max (time)" per fraction, and the largest energy difference."""
-    i0 = int(np.argmin(np.abs(np.log(ks) - 0.5 * (np.log(ks[0]) + np.log(ks[-1])))))  # cold start
     cells, energies = [], []
     for f in fractions:
         sweep = continuation(ks, w=w, b_over_k=b_over_k, solver=model, predictor=f)
-        warm = [s for i, s in enumerate(sweep) if i != i0]
+        warm = [s for i, s in enumerate(sweep) if i != sweep.start]  # cold start left out
         its = np.array([s.iterations for s in warm])
         fail = "" if sweep.all_succeeded else f", {sum(not s.success for s in sweep)} failed"
         cells.append(f"{its.mean():.2f} / {its.max()} ({sum(s.wall_time for s in warm):.2f}{fail})")

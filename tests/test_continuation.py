@@ -49,6 +49,7 @@ def test_warm_steps_are_cheaper(sweeps):
     xec, _, _ = sweeps
     its = [s.iterations for s in xec]
     start = int(np.argmax(its))  # the cold start costs most
+    assert start == xec.start  # and the sweep names it
     warm = its[:start] + its[start + 1:]
     assert max(warm) < its[start]
 

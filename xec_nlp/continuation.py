@@ -42,6 +42,7 @@ class Sweep:
     vary: str = "k"
     extra_solves: int = 0  # intermediate points solved by step halving
     log: list = field(default_factory=list)
+    start: int = -1  # index (into ``values``) of the point solved cold, where the walk began
 
     @property
     def ks(self) -> list:
@@ -177,7 +178,6 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     """
     if model not in MODELS:
         raise ValueError(f"model = {model!r} must be one of {MODELS}")
-    _secant_fraction(predictor, solver)  # a bad predictor fails before any solve
     if vary not in VARIABLES:
         raise ValueError(f"vary = {vary!r} must be one of {tuple(VARIABLES)}")
     if model == "tea" and vary == "b":
@@ -210,7 +210,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     sorted_values = arr[order]
     i0 = _start_index(sorted_values, start, axis)
     results: dict[int, Solution] = {}
-    sweep = Sweep(values=values_in, solutions=[], model=model, vary=vary)
+    sweep = Sweep(values=values_in, solutions=[], model=model, vary=vary, start=int(order[i0]))
 
     def value_of(sol):
         return getattr(sol.params, vary)

@@ -60,14 +60,14 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
 FOLD_TURN = math.pi / 2
 
 
-def folded(nlp, res) -> bool:
-    """True when the profile of the run ``res`` folds (:func:`geometry.largest_turn`
+def folded(profile) -> bool:
+    """True when the profile ``(n + 1, 2)`` folds (:func:`geometry.largest_turn`
     above :data:`FOLD_TURN`), which the XEC model treats as a mesh artefact: walks
     along k at k >= 1000 with w >= 1.95 or b/k >= 1000 used to drift into profiles
     whose first segments double back on the glass, lower than the cold solve and
     than the mesh-converged energy (up to 4x at n = 100), with contact radii up to
     twice too large (``scripts/walk_stability.py --per-decade 10``)."""
-    return geometry.largest_turn(nlp.layout.profile(res["x"])) > FOLD_TURN
+    return geometry.largest_turn(profile) > FOLD_TURN
 
 
 def fold_text() -> str:

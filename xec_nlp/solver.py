@@ -212,32 +212,40 @@ class XECModel:
             return sol
         if not params.incompressible:
             self._warm, self._cold, self._levels  # build (once) outside the timed region
-            if warm_start is not None:
+            if self._is_step(warm_start):
                 self._step
         t0 = time.perf_counter()
         if params.incompressible:
             return self._solve_incompressible(params, t0, raise_on_failure)
         p = _param_vector(self.nlp, params)
-        iterations, res, notes = 0, None, []
+        iterations, res, notes, checked = 0, None, [], None  # checked: a warm profile, not folded
         if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
             res = self._from_solution(warm_start, p, fix)
             iterations += res["iterations"]
-            if res["success"] and folded(self.nlp, res):
-                res = None
-                notes.append(f"the warm start ended in a folded profile ({fold_text()}): solved cold")
+            if res["success"]:
+                checked = self.nlp.profile(res["x"])
+                if folded(checked):
+                    res, checked = None, None
+                    notes.append(f"the warm start ended in a folded profile ({fold_text()}): "
+                                 f"solved cold")
         if res is None or not res["success"]:
             res, its = self._cold_path(params, p, fix)
             iterations += its
-        sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0, iterations)
+        sol = _solution("xec", params, self._warm, res, self.n, time.perf_counter() - t0,
+                        iterations, profile=checked)
         sol.notes.extend(notes)
-        if res["success"] and folded(self.nlp, res):  # not seen on the stability grid
+        if checked is None and res["success"] and folded(sol.profile):  # not seen on the grid
             sol.notes.append(f"the profile folds ({fold_text()}); its energy may lie below the true "
                              f"one: refine the mesh")
         return _finish(sol, raise_on_failure)
 
+    def _is_step(self, ws: Solution | None) -> bool:
+        """A start from a solution of this very mesh: the step solver's job."""
+        return ws is not None and ws.x.size == self.nlp.nx and ws.grading == self.grading
+
     def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
-        if ws.x.size == self.nlp.nx and ws.grading == self.grading:
+        if self._is_step(ws):
             return self._step.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
         src = problems.xec_layout(ws.n, ws.grading)
         x0, lam_g0 = starts.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
