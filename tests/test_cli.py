@@ -4,6 +4,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -86,6 +87,9 @@ BAD = [
     ("fit", ["no_such_file.csv"], "no_such_file.csv"),
     ("fit", ["--workers", "0", __file__], "--workers"),
     ("fit", ["--contact-mask-px", "-1", __file__], "--contact-mask-px"),
+    # a size in metres with the default unit um
+    ("fit", ["--pixel-size", "0.2e-6", str(Path(__file__).parents[1] / "docs" / "morphologies.png")],
+     "--pixel-size"),
 ]
 
 

@@ -17,6 +17,8 @@ from .common import EXIT_CODES, Parser
 PROG = "xec-fit"
 
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
+#: pixel sizes [m] an image may have (a microscope's 0.1-0.3 um, a macro lens's 10 um)
+PIXEL_RANGE_M = (1e-9, 1e-3)
 
 
 def _fit_parser():
@@ -29,7 +31,8 @@ def _fit_parser():
     p.add_argument("files", nargs="+", help="CSV edge files or images")
     p.add_argument("--unit", default="um", choices=tuple(UNITS),
                    help="length unit of CSV coordinates and of --pixel-size (default um)")
-    p.add_argument("--pixel-size", type=float, help="pixel size of the images, in --unit")
+    p.add_argument("--pixel-size", type=float,
+                   help="pixel size of the images, in --unit (1 nm .. 1 mm)")
     p.add_argument("--contact-mask-px", type=float, default=None, metavar="PX",
                    help="images: leave out the edge within PX pixels of each contact, at most 5 %% "
                         "of R0 (default 2, 8 on a glass lighter than the sphere; 0 keeps all)")
@@ -69,6 +72,12 @@ def main(argv=None) -> int:
     images = [f for f in args.files if is_image(f)]
     if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error("--pixel-size (> 0, in --unit) is needed for images")
+    if images and not PIXEL_RANGE_M[0] <= args.pixel_size * UNITS[args.unit] <= PIXEL_RANGE_M[1]:
+        # a size in metres with the default unit um gives 1e-13 m pixels, and the fit
+        # then runs at a scale its pixel-based thresholds do not hold at
+        parser.error(f"--pixel-size = {args.pixel_size:g} {args.unit} is "
+                     f"{args.pixel_size * UNITS[args.unit]:.3g} m per pixel, outside "
+                     f"1 nm .. 1 mm: is --unit right (default um)?")
     if args.contact_mask_px is not None and not (math.isfinite(args.contact_mask_px)
                                                  and args.contact_mask_px >= 0):
         parser.error(f"--contact-mask-px = {args.contact_mask_px} must be >= 0 [px]")
