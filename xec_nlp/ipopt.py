@@ -9,6 +9,8 @@ start strategies (:mod:`xec_nlp.solver`).
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import numpy as np
 
@@ -80,6 +82,21 @@ class CompiledNLP:
         self.hessian_path = nlp.hessian_path[kernels.hessian_mode(hessian)]
         self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
 
+    @functools.cached_property
+    def _io(self):
+        """The solver's inputs and outputs as NumPy arrays bound to a CasADi
+        ``FunctionBuffer``: a run copies into and out of them instead of converting
+        eight arrays to ``DM`` and back (0.6 ms of a 1 ms IPOPT run at n = 200)."""
+        solver = self.solver
+        buffer, evaluate = solver.buffer()
+        args = {name: np.zeros(solver.nnz_in(i)) for i, name in enumerate(solver.name_in())}
+        res = {name: np.zeros(solver.nnz_out(i)) for i, name in enumerate(solver.name_out())}
+        for i, name in enumerate(solver.name_in()):
+            buffer.set_arg(i, memoryview(args[name]))
+        for i, name in enumerate(solver.name_out()):
+            buffer.set_res(i, memoryview(res[name]))
+        return args, res, buffer, evaluate
+
     def run(self, x0, p, lam_g0=None, lam_x0=None, fixed=None) -> dict:
         """Solve once; returns primal, multipliers and IPOPT's outcome.
 
@@ -104,15 +121,14 @@ class CompiledNLP:
         x0 = np.array(x0, dtype=float)
         over = np.isfinite(ubx) & (ubx > lbx) & (x0 >= ubx)
         x0[over] = ubx[over] - 1e-6 * np.maximum(1.0, np.abs(ubx[over]))
-        args = {"x0": x0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": nlp.lbg, "ubg": nlp.ubg}
-        if lam_g0 is not None:
-            args["lam_g0"] = lam_g0
-        if lam_x0 is not None:
-            args["lam_x0"] = lam_x0
-        res = self.solver(**args)
-        stats = self.solver.stats()
-        out = {key: np.asarray(res[key], dtype=float).ravel() for key in ("x", "lam_g", "lam_x")}
-        out["f"] = float(res["f"])
+        args, res, buffer, evaluate = self._io
+        for name, value in (("x0", x0), ("p", p), ("lbx", lbx), ("ubx", ubx), ("lbg", nlp.lbg),
+                            ("ubg", nlp.ubg), ("lam_g0", lam_g0), ("lam_x0", lam_x0)):
+            args[name][:] = 0.0 if value is None else np.ravel(value)
+        evaluate()
+        stats = buffer.stats()
+        out = {key: res[key].copy() for key in ("x", "lam_g", "lam_x")}
+        out["f"] = float(res["f"][0])
         status = stats.get("return_status", "unknown")
         finite = np.isfinite(out["f"]) and np.all(np.isfinite(out["x"]))
         # IPOPT's own failure (say Invalid_Option: a linear solver it cannot load) wins
