@@ -10,8 +10,8 @@ secant, the default before issue #11's last change; 0: the last solution
 itself), same model, same run.  Per case and fraction: the mean and largest
 IPOPT iterations of the warm steps (the cold first point left out; iteration
 counts do not depend on the machine's load), the solver time of the warm steps
-and the largest energy difference from the full-secant walk (every walk must
-find the same minima).  ``--meniscus`` walks ``MeniscusModel(n)`` instead
+and the largest energy difference from the case's first walk (the first
+fraction with the first step options; every walk must find the same minima).  ``--meniscus`` walks ``MeniscusModel(n)`` instead
 (n = 25 and 50 unless ``--ns`` is given).  ``--step-mu-init`` repeats every
 row with IPOPT's initial barrier parameter of the steps set to each value
 (``XECModel(step_options={"mu_init": ...})``; the default is
@@ -31,7 +31,7 @@ CASES = [(1.95, 3.0), (1.5, 3.0), (1.0, 3.0), (0.5, 3.0), (1.95, 100.0)]
 
 
 def row(model, ks, w, b_over_k, fractions):
-    """Cells "mean / max (time)" per fraction, and the largest energy difference."""
+    """Cells "mean / max (time)" per fraction, and the energies of each walk."""
     cells, energies = [], []
     for f in fractions:
         sweep = continuation(ks, w=w, b_over_k=b_over_k, solver=model, predictor=f)
@@ -40,7 +40,7 @@ def row(model, ks, w, b_over_k, fractions):
         fail = "" if sweep.all_succeeded else f", {sum(not s.success for s in sweep)} failed"
         cells.append(f"{its.mean():.2f} / {its.max()} ({sum(s.wall_time for s in warm):.2f}{fail})")
         energies.append(np.array([s.energy for s in sweep]))
-    return cells, max(np.max(np.abs(e - energies[0])) for e in energies)
+    return cells, energies
 
 
 def main():
@@ -64,6 +64,7 @@ def main():
     print()
     print(f"| model | n | step options | w | b/k | {head} | max abs dU |")
     print("|" + "---|" * (6 + len(args.fractions)))
+    reference = {}   # (n, w, b/k) -> energies of the first walk: first fraction, first options
     for n, step in [(n, step) for n in ns for step in steps]:
         if args.meniscus:
             model, name, mu_text = MeniscusModel(n), "meniscus", "-"
@@ -72,7 +73,9 @@ def main():
             name, mu_text = "profile", json.dumps(model.step_options)
         model.solve(1.0, 1.95)  # build outside the timed walks
         for w, b_over_k in CASES:
-            cells, dev = row(model, ks, w, b_over_k, args.fractions)
+            cells, energies = row(model, ks, w, b_over_k, args.fractions)
+            first = reference.setdefault((n, w, b_over_k), energies[0])
+            dev = max(np.max(np.abs(e - first)) for e in energies)
             print(f"| {name} | {n} | {mu_text} | {w:g} | {b_over_k:g} | {' | '.join(cells)} "
                   f"| {dev:.1e} |", flush=True)
 

@@ -1,7 +1,7 @@
 """Continuation on stiff and extreme cases: walks against cold solves (issue #11).
 
     python scripts/walk_stability.py [--ns 100 400] [--per-decade 1] [--check-n 1600]
-                                     [--out DIR]
+                                     [--step-options JSON] [--out DIR]
 
 The stability grid's k values (1e-3 .. 1e5, a decade a step; ``--per-decade N``
 walks N steps a decade and compares at the decades) walked by continuation at
@@ -12,10 +12,12 @@ are converged KKT points; where their energies differ by more than 1e-6
 discretised problem, and the point is solved cold again on a ``--check-n``
 mesh to see which of the two is nearer the mesh-converged answer.  Prints a
 summary per n and the differing cases; writes walks.csv (incrementally) when
-``--out`` is given.
+``--out`` is given.  ``--step-options`` (a JSON object) gives the walks'
+models IPOPT options for their steps (``XECModel(step_options=...)``).
 """
 import argparse
 import csv
+import json
 import os
 
 import numpy as np
@@ -40,6 +42,8 @@ def main():
     ap.add_argument("--ns", type=int, nargs="+", default=[100, 400])
     ap.add_argument("--per-decade", type=int, default=1)
     ap.add_argument("--check-n", type=int, default=1600)
+    ap.add_argument("--step-options", type=json.loads, default={},
+                    help="JSON object of IPOPT step options of the walks")
     ap.add_argument("--out")
     args = ap.parse_args()
     writer = None
@@ -53,7 +57,7 @@ def main():
     walk_ks[::args.per_decade] = KS  # the decades exactly
     summary, differing = [], []
     for n in args.ns:
-        model = xec_nlp.XECModel(n=n)
+        model = xec_nlp.XECModel(n=n, step_options=args.step_options)
         rows = []
         for w in WS:
             for bk in BK:

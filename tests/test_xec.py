@@ -141,3 +141,20 @@ def test_ipopt_failure_is_reported_with_its_own_status():
     assert sol.status == "Invalid_Option" and 0 <= sol.iterations <= 1000
     with pytest.raises(xec_nlp.SolverError, match="Invalid_Option"):
         model.solve(2.0, 1.95)
+
+
+def test_solutions_of_one_model_do_not_share_arrays():
+    """The solver runs through a buffer of NumPy arrays reused by every run: a
+    Solution keeps its own copies, and a run reports its own iterations."""
+    model = xec_nlp.XECModel(n=30)
+    first = model.solve(1.0, 1.95)
+    kept = first.x.copy(), first.lam_g.copy(), first.lam_x.copy()
+    step = model.solve(1.5, 1.95, warm_start=first)
+    step_kept = step.x.copy()
+    second = model.solve(20.0, 1.95)                      # the same solvers again
+    model.solve(25.0, 1.95, warm_start=second)
+    assert not np.allclose(second.x, kept[0])
+    for now, before in zip((first.x, first.lam_g, first.lam_x, step.x), kept + (step_kept,)):
+        assert np.array_equal(now, before)
+    again = model.solve(1.0, 1.95)
+    assert again.iterations == first.iterations and again.energy == first.energy
