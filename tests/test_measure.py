@@ -350,3 +350,23 @@ def test_batch_passes_the_contact_mask(library, model, tmp_path):
     assert raw.w == pytest.approx(fit_image(img, 0.3, library, model=model, contact_mask_px=0).w,
                                   abs=1e-6)
     assert raw.w != pytest.approx(fit_file(path, library, pixel_size=0.3).fit.w, abs=1e-4)
+
+
+def test_fit_image_refuses_a_pixel_size_outside_1nm_to_1mm(library, tmp_path):
+    """0.2e-6 meant as metres with the default unit um (2e-13 m a pixel) is refused by
+    the Python API as by xec-fit, naming the parameter and the range; 0.2 um is not."""
+    pytest.importorskip("skimage")
+    from skimage import io
+    from xec_nlp.measure.batch import fit_file
+    from xec_nlp.measure.image import check_pixel_size, fit_image
+    img, _ = syn.render_side_view(truth(30.0, 1.9), 8.0, 0.3, rng=0, psf_px=1.5, bits=16)
+    for size, unit in ((0.2e-6, 1e-6), (2e3, 1e-6), (0.3, 1e-12)):
+        with pytest.raises(ValueError, match=r"pixel_size = .* outside 1 nm \.\. 1 mm"):
+            fit_image(img, size, library, length_unit=unit)
+    with pytest.raises(ValueError, match="length_unit"):
+        fit_image(img, 0.3, library, length_unit=float("nan"))
+    path = str(tmp_path / "view.png")
+    io.imsave(path, img)
+    assert "outside 1 nm" in fit_file(path, library, pixel_size=0.2e-6).error
+    check_pixel_size(0.2, 1e-6)          # a microscope's pixel passes
+    check_pixel_size(10e-6, 1.0)         # a macro lens's, in metres

@@ -17,8 +17,6 @@ from .common import EXIT_CODES, Parser
 PROG = "xec-fit"
 
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
-#: pixel sizes [m] an image may have (a microscope's 0.1-0.3 um, a macro lens's 10 um)
-PIXEL_RANGE_M = (1e-9, 1e-3)
 
 
 def _fit_parser():
@@ -72,9 +70,8 @@ def main(argv=None) -> int:
     images = [f for f in args.files if is_image(f)]
     if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error("--pixel-size (> 0, in --unit) is needed for images")
+    from ..measure.image import PIXEL_RANGE_M   # the fit's own check, said in CLI terms
     if images and not PIXEL_RANGE_M[0] <= args.pixel_size * UNITS[args.unit] <= PIXEL_RANGE_M[1]:
-        # a size in metres with the default unit um gives 1e-13 m pixels, and the fit
-        # then runs at a scale its pixel-based thresholds do not hold at
         parser.error(f"--pixel-size = {args.pixel_size:g} {args.unit} is "
                      f"{args.pixel_size * UNITS[args.unit]:.3g} m per pixel, outside "
                      f"1 nm .. 1 mm: is --unit right (default um)?")

@@ -342,6 +342,23 @@ CONTACT_MASK_GREY_PX = 8.0
 CONTACT_MASK_R0 = 0.05
 #: below this radius [px] a sphere on grey glass gets a warning (README)
 SMALL_ON_GREY_GLASS_PX = 60.0
+#: pixel sizes [m] an image fit accepts (a microscope's 0.1-0.3 um, a macro lens's
+#: 10 um): a size given in metres with the default unit um is 1e-13 m a pixel, and
+#: the fit then runs at a scale its pixel-based thresholds do not hold at (a steel
+#: ball photographed at 0.2 um a pixel fitted k = 8e11, w = 0.78 at 0.2e-6 um, against
+#: k = 1394, w = 1.003)
+PIXEL_RANGE_M = (1e-9, 1e-3)
+
+
+def check_pixel_size(pixel_size, length_unit):
+    """ValueError unless ``pixel_size * length_unit`` is a length in :data:`PIXEL_RANGE_M`."""
+    for name, value in (("pixel_size", pixel_size), ("length_unit", length_unit)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} = {value!r} must be a finite length > 0")
+    metres = pixel_size * length_unit
+    if not PIXEL_RANGE_M[0] <= metres <= PIXEL_RANGE_M[1]:
+        raise ValueError(f"pixel_size = {pixel_size:g} (length_unit = {length_unit:g} m) is "
+                         f"{metres:.3g} m per pixel, outside 1 nm .. 1 mm: is the unit right?")
 
 
 def _check_left_out(fit, edge, gone, pixel_size):
@@ -364,7 +381,8 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
               z_down=None, model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True):
     """Fit ``(k, w, R0)`` to a side view: :func:`edges_from_image`, then
     :func:`~xec_nlp.measure.fit.fit_profile`.  ``pixel_size`` in the length
-    unit of ``length_unit`` metres (default um).  ``contact_mask_px``: edge
+    unit of ``length_unit`` metres (default um), together 1 nm .. 1 mm
+    (:data:`PIXEL_RANGE_M`, else ValueError).  ``contact_mask_px``: edge
     points within this many pixels of each contact point (at least
     :data:`CONTACT_MASK_GREY_PX` on a grey glass), and within
     :data:`CONTACT_MASK_R0` of the sphere's radius, are left out (the blur fills
@@ -375,6 +393,7 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     image shows no glass line or no object."""
     from .edges import near_contacts, subset
     from .fit import fit_profile
+    check_pixel_size(pixel_size, length_unit)
     emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=z_down)
     if emap.edge is None:
         raise ValueError("; ".join(emap.warnings))
