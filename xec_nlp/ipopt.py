@@ -86,8 +86,8 @@ class CompiledNLP:
     def _io(self):
         """The solver's inputs and outputs as NumPy arrays bound to a CasADi
         ``FunctionBuffer``: a run copies into and out of them instead of converting
-        eight arrays to ``DM`` and back (0.45 ms of the 1.05 ms an IPOPT run that does
-        no iteration took at n = 200).  The buffer's ``stats()`` give each run's own
+        eight arrays to ``DM`` and back (0.36 of the 1.03 ms a run that does no
+        iteration took at n = 200, ``scripts/bench_call.py``).  The buffer's ``stats()`` give each run's own
         ``iter_count`` and ``return_status``; its ``n_call_*`` counters add up over runs."""
         solver = self.solver
         buffer, evaluate = solver.buffer()
