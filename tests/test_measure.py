@@ -370,3 +370,6 @@ def test_fit_image_refuses_a_pixel_size_outside_1nm_to_1mm(library, tmp_path):
     assert "outside 1 nm" in fit_file(path, library, pixel_size=0.2e-6).error
     check_pixel_size(0.2, 1e-6)          # a microscope's pixel passes
     check_pixel_size(10e-6, 1.0)         # a macro lens's, in metres
+    check_pixel_size(np.float32(0.2), 1e-6)   # as read from image metadata
+    with pytest.raises(ValueError, match="pixel_size"):
+        check_pixel_size(True, 1e-6)

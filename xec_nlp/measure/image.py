@@ -34,6 +34,7 @@ one-pixel shift of the glass line is reported too.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -277,8 +278,8 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         image; ``True``: it hangs under it; ``None``: detect it from the edge
         (unreliable when the glass shows texture of its own).
     """
-    if not (isinstance(pixel_size, (int, float)) and math.isfinite(pixel_size) and pixel_size > 0):
-        raise ValueError(f"pixel_size = {pixel_size!r} must be a finite length > 0")
+    _positive_length("pixel_size", pixel_size)
+    pixel_size = float(pixel_size)
     img = load_image(image)
     warnings = []
     saturated = float(np.mean(img >= 0.999))
@@ -350,12 +351,18 @@ SMALL_ON_GREY_GLASS_PX = 60.0
 PIXEL_RANGE_M = (1e-9, 1e-3)
 
 
+def _positive_length(name, value):
+    """ValueError unless ``value`` is a finite real number > 0 (NumPy scalars too)."""
+    if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} must be a finite length > 0")
+
+
 def check_pixel_size(pixel_size, length_unit):
     """ValueError unless ``pixel_size * length_unit`` is a length in :data:`PIXEL_RANGE_M`."""
-    for name, value in (("pixel_size", pixel_size), ("length_unit", length_unit)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} = {value!r} must be a finite length > 0")
-    metres = pixel_size * length_unit
+    _positive_length("pixel_size", pixel_size)
+    _positive_length("length_unit", length_unit)
+    metres = float(pixel_size) * float(length_unit)
     if not PIXEL_RANGE_M[0] <= metres <= PIXEL_RANGE_M[1]:
         raise ValueError(f"pixel_size = {pixel_size:g} (length_unit = {length_unit:g} m) is "
                          f"{metres:.3g} m per pixel, outside 1 nm .. 1 mm: is the unit right?")
