@@ -158,3 +158,17 @@ def test_solutions_of_one_model_do_not_share_arrays():
         assert np.array_equal(now, before)
     again = model.solve(1.0, 1.95)
     assert again.iterations == first.iterations and again.energy == first.energy
+
+
+def test_one_model_shared_by_threads_solves_in_turn():
+    """Two threads solving on one model take turns (before, they crashed the process:
+    a model's CasADi solvers are not reentrant); answers as from one thread."""
+    import concurrent.futures
+    model = xec_nlp.XECModel(n=40)
+    ks = list(np.geomspace(0.3, 30, 6)) * 2
+    alone = {k: model.solve(k, 1.9).energy for k in ks}
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        shared = list(pool.map(lambda k: model.solve(k, 1.9).energy, ks))
+        tea = list(pool.map(lambda k: model.tea.solve(k, 1.9).energy, ks))
+    assert shared == pytest.approx([alone[k] for k in ks], abs=1e-12)
+    assert tea == pytest.approx([model.tea.solve(k, 1.9).energy for k in ks], abs=1e-14)

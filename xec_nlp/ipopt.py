@@ -10,6 +10,7 @@ start strategies (:mod:`xec_nlp.solver`).
 from __future__ import annotations
 
 import functools
+import threading
 
 import casadi as ca
 import numpy as np
@@ -54,6 +55,18 @@ WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_fa
 #: two nearby minima seven extreme cases of the stability grid (w = 1.999) end in.
 STEP_OPTIONS = {"mu_init": 1e-12}
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def one_solve_at_a_time(solve):
+    """Decorator of a model's ``solve``: calls from several threads take turns.  A
+    model's CasADi solvers and their buffers are not reentrant (two threads solving
+    on one ``XECModel`` crashed the process); models cached per thread
+    (:func:`xec_nlp.solver.cached_xec_model`) still run in parallel."""
+    @functools.wraps(solve)
+    def serialised(self, *args, **kwargs):
+        with self.__dict__.setdefault("_solve_lock", threading.RLock()):
+            return solve(self, *args, **kwargs)
+    return serialised
 
 
 def merged_options(base: dict, user: dict) -> dict:

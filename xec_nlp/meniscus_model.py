@@ -21,7 +21,7 @@ import numpy as np
 
 from . import meniscus
 from .geometry import SPHERE_VOLUME
-from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options
+from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options, one_solve_at_a_time
 from .params import Params
 from .solution import Solution
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
@@ -161,6 +161,7 @@ class MeniscusModel:
         lam = res["lam_g"][self.nlp.g_blocks["arcs"]]
         return bool(abs(lam).max() > 1e-3)
 
+    @one_solve_at_a_time
     def solve(self, k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0,
               warm_start: Solution | None = None, raise_on_failure: bool = True) -> Solution:
         """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists).

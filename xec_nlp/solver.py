@@ -22,7 +22,7 @@ import time
 
 from . import kernels, problems, starts, tea
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
-from .ipopt import merged_options as _ipopt_options
+from .ipopt import merged_options as _ipopt_options, one_solve_at_a_time
 from .outcome import fold_text, folded
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
 from .params import Params
@@ -65,6 +65,7 @@ class TEAModel:
         return CompiledNLP(problems.tea_problem(self.n, self.terms),
                            _ipopt_options(COLD_OPTIONS, self.options), "tea")
 
+    @one_solve_at_a_time
     def solve(self, k, w, s=1.0, *, raise_on_failure=True, fix=None) -> Solution:
         """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`.
 
@@ -189,6 +190,7 @@ class XECModel:
         """The fine-mesh NLP (built on first access)."""
         return self._warm.nlp
 
+    @one_solve_at_a_time
     def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
               raise_on_failure: bool = True, fix: dict | None = None, s_gel=None, w_gel=None,
               s_gf=0.0) -> Solution:
