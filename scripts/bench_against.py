@@ -1,6 +1,8 @@
 """Run a benchmark script on an older commit and on this checkout, back to back.
 
-    python scripts/bench_against.py REV scripts/bench_core.py [-- ARGS...]
+    python scripts/bench_against.py [--rounds N] REV scripts/bench_core.py [-- ARGS...]
+
+(``--rounds`` before REV: everything after the script is the script's.)
 
 The older commit is checked out into a temporary git worktree; the script (this
 checkout's copy, so both runs measure the same thing) runs once with that tree's
