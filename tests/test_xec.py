@@ -172,3 +172,13 @@ def test_one_model_shared_by_threads_solves_in_turn():
         tea = list(pool.map(lambda k: model.tea.solve(k, 1.9).energy, ks))
     assert shared == pytest.approx([alone[k] for k in ks], abs=1e-12)
     assert tea == pytest.approx([model.tea.solve(k, 1.9).energy for k in ks], abs=1e-14)
+
+
+def test_a_collapsed_gel_is_flagged_by_the_profile_model_too():
+    """b = 0 (no bulk stiffness): the network expels 98 % of its volume; the full-profile
+    model says so, as the meniscus model does, instead of reporting it as a prediction."""
+    collapsed = xec_nlp.solve_xec(1.0, 1.9, b=0.0, n=50)
+    assert collapsed.success and collapsed.foot_volume > 0.9 * 4 * math.pi / 3
+    assert any("collapsed gel" in note for note in collapsed.notes)
+    paper = xec_nlp.solve_xec(0.1, 1.95, n=50)           # the paper's softest point: 39 %
+    assert not any("collapsed" in note for note in paper.notes)

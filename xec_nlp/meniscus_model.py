@@ -20,7 +20,6 @@ import time
 import numpy as np
 
 from . import meniscus
-from .geometry import SPHERE_VOLUME
 from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options, one_solve_at_a_time
 from .params import Params
 from .solution import Solution
@@ -208,10 +207,6 @@ class MeniscusModel:
             if raise_on_failure:
                 raise GelLiftOffError(sol)
             return sol
-        if sol.foot_volume > 0.5 * SPHERE_VOLUME:
-            sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
-                             "volume: a collapsed gel, far outside the small-deformation model "
-                             "(small b with a costly gel surface); do not read it as a prediction")
         return _finish(sol, raise_on_failure)
 
     def _against_dry_cap(self, sol, params):

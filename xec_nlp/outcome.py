@@ -87,8 +87,19 @@ def param_vector(nlp, params: Params) -> list:
     return [getattr(params, name) for name in nlp.param_names]
 
 
+#: A gel that has expelled more than this fraction of its volume into the foot is
+#: collapsed, far outside the small-deformation model (:func:`finish` notes it).
+COLLAPSED_FOOT = 0.5
+
+
 def finish(sol: Solution, raise_on_failure: bool) -> Solution:
-    """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure``."""
+    """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure``; a
+    collapsed gel (:data:`COLLAPSED_FOOT`) gets a note."""
+    if sol.foot_volume > COLLAPSED_FOOT * SPHERE_VOLUME:
+        sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
+                         "volume: a collapsed gel, far outside the small-deformation model (a "
+                         "small bulk modulus b, or a costly gel surface); do not read it as a "
+                         "prediction")
     if not sol.success and raise_on_failure:
         raise SolverError(sol)
     return sol
