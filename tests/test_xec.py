@@ -182,3 +182,18 @@ def test_a_collapsed_gel_is_flagged_by_the_profile_model_too():
     assert any("collapsed gel" in note for note in collapsed.notes)
     paper = xec_nlp.solve_xec(0.1, 1.95, n=50)           # the paper's softest point: 39 %
     assert not any("collapsed" in note for note in paper.notes)
+
+
+def test_parameters_outside_the_checked_range_get_a_note():
+    """The stability grid's box (k 1e-3..1e5, w/s 0.2..1.999, b/k 0.1..1e5) is where
+    every solve was checked; outside it a solution says so, inside it does not."""
+    from xec_nlp.outcome import CHECKED
+    assert CHECKED["k"] == (1e-3, 1e5)
+    for args, name in (((1e-5, 1.9), "k = 1e-05"), ((1.0, 0.1), "w/s = 0.1"),
+                       ((1.0, 1.9, 1.0, 0.01), "b/k = 0.01")):
+        sol = xec_nlp.solve_xec(*args, n=40)
+        assert sol.success and any(note.startswith(name) and "stability grid" in note
+                                   for note in sol.notes), sol.notes
+    inside = xec_nlp.solve_xec(1e-3, 0.2, 1.0, 1e-4, n=40)
+    assert not [note for note in inside.notes if "stability grid" in note]
+    assert not xec_nlp.solve_xec(1.0, 1.9, b=math.inf, n=40).notes   # the TEA answer

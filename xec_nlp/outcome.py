@@ -92,9 +92,28 @@ def param_vector(nlp, params: Params) -> list:
 COLLAPSED_FOOT = 0.5
 
 
+#: The full-profile model's parameters checked case by case (the stability grid,
+#: ``scripts/stability.py``: every case converged, none on a spurious branch);
+#: a solve outside gets a note.  ``w`` in units of ``s``.
+CHECKED = {"k": (1e-3, 1e5), "w/s": (0.2, 1.999), "b/k": (0.1, 1e5)}
+
+
+def _unchecked(sol) -> list:
+    p = sol.params
+    if sol.model != "xec" or sol.method != "profile" or p.incompressible:
+        return []
+    values = {"k": p.k, "w/s": p.w / p.s, "b/k": p.b / p.k}
+    return [f"{name} = {values[name]:g} lies outside {lo:g} .. {hi:g}, the range of the "
+            f"stability grid on which every solve was checked (scripts/stability.py): check "
+            f"the answer on a finer mesh or by a continuation from inside"
+            for name, (lo, hi) in CHECKED.items() if not lo <= values[name] <= hi]
+
+
 def finish(sol: Solution, raise_on_failure: bool) -> Solution:
     """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure``; a
-    collapsed gel (:data:`COLLAPSED_FOOT`) gets a note."""
+    collapsed gel (:data:`COLLAPSED_FOOT`) and parameters outside :data:`CHECKED`
+    get a note."""
+    sol.notes.extend(_unchecked(sol))
     if sol.foot_volume > COLLAPSED_FOOT * SPHERE_VOLUME:
         sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
                          "volume: a collapsed gel, far outside the small-deformation model (a "
