@@ -2,6 +2,7 @@
 exit status 2, xec-solve's table and JSON, sweeps in w and 2-D grids, the profile store."""
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -266,3 +267,14 @@ def test_split_surfaces_from_the_shell(tmp_path):
     assert bad.returncode == 2 and "film" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
     one = run("solve", "--k", 3, "--s-gf", 0.1, "--n", 40, "--json")
     assert json.loads(one.stdout)["params"]["s_gf"] == 0.1
+
+
+def test_sweep_csv_carries_the_notes(tmp_path):
+    """A point's notes travel with its numbers: k below the checked range (1e-3) gets
+    one in the CSV's notes column, a point inside it an empty cell."""
+    out = tmp_path / "out"
+    done = run("sweep", "--kmin", 1e-4, "--kmax", 1e-2, "--nk", 3, "--model", "xec", "--n", 40,
+               "--no-figures", "--quiet", "--out", out)
+    assert done.returncode == 0, done.stderr
+    notes = {round(math.log10(float(r["k"]))): r["notes"] for r in read_rows(out / "sweep.csv")}
+    assert "lies outside" in notes[-4] and notes[-3] == notes[-2] == ""   # 1e-3 is inside

@@ -21,11 +21,12 @@ ROW_FIELDS = (
     "foot_volume",
     "hertz", "bulk", "surface", "adhesion", "energy", "contact_angle_macro",
     "contact_angle_micro", "laplace_pressure", "iterations", "wall_time", "success", "status",
-    "elastic",
+    "elastic", "notes",
 )
 
-#: the columns of ROW_FIELDS that are text, not numbers
-TEXT_FIELDS = ("model", "success", "status", "elastic")
+#: the columns of ROW_FIELDS that are text, not numbers (``notes``: the solution's
+#: notes joined by "; ", empty when there are none)
+TEXT_FIELDS = ("model", "success", "status", "elastic", "notes")
 
 # the same point in SI units, units in the names (see Solution.physical_row)
 SI_FIELDS = (
@@ -152,7 +153,7 @@ class Solution:
                "contact_angle_micro": math.degrees(self.contact_angle_micro),
                "laplace_pressure": self.laplace_pressure, "iterations": self.iterations,
                "wall_time": self.wall_time, "success": self.success, "status": self.status,
-               "elastic": self.elastic}
+               "elastic": self.elastic, "notes": "; ".join(self.notes)}
         return {key: row[key] for key in ROW_FIELDS}
 
     def to_physical(self, R0: float, gamma: float) -> dict:
