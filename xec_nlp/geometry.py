@@ -174,4 +174,3 @@ def largest_turn(profile) -> float:
         return 0.0
     cos = np.sum(d[1:] * d[:-1], axis=1)[ok] / (lengths[1:] * lengths[:-1])[ok]
     return float(np.arccos(np.clip(cos, -1.0, 1.0)).max())
-

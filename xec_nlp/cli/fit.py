@@ -70,11 +70,14 @@ def main(argv=None) -> int:
     images = [f for f in args.files if is_image(f)]
     if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error("--pixel-size (> 0, in --unit) is needed for images")
-    from ..measure.image import PIXEL_RANGE_M   # the fit's own check, said in CLI terms
-    if images and not PIXEL_RANGE_M[0] <= args.pixel_size * UNITS[args.unit] <= PIXEL_RANGE_M[1]:
-        parser.error(f"--pixel-size = {args.pixel_size:g} {args.unit} is "
-                     f"{args.pixel_size * UNITS[args.unit]:.3g} m per pixel, outside "
-                     f"1 nm .. 1 mm: is --unit right (default um)?")
+    if images:
+        from ..measure.image import check_pixel_size
+        try:                 # the fit's own check, said in CLI terms before any file is read
+            check_pixel_size(args.pixel_size, UNITS[args.unit])
+        except ValueError:
+            parser.error(f"--pixel-size = {args.pixel_size:g} {args.unit} is "
+                         f"{args.pixel_size * UNITS[args.unit]:.3g} m per pixel, outside "
+                         f"1 nm .. 1 mm: is --unit right (default um)?")
     if args.contact_mask_px is not None and not (math.isfinite(args.contact_mask_px)
                                                  and args.contact_mask_px >= 0):
         parser.error(f"--contact-mask-px = {args.contact_mask_px} must be >= 0 [px]")

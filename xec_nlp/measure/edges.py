@@ -224,8 +224,9 @@ def near_contacts(edge: LevelledEdge, radius: float) -> np.ndarray:
 
     In a blurred image the threshold contour fills the air wedge between sphere
     and glass, which a fit reads as a foot (on spheres of 27-40 px radius w was
-    biased up by 3-10 of its sigmas, README); :func:`without_contacts` leaves
-    that corner out, which costs some precision and removes most of the bias.
+    biased up by 3-10 of its sigmas, README); the image fit leaves that corner
+    out (:func:`subset` of the other points), which costs some precision and
+    removes most of the bias.
     ``radius <= 0``: no point.
     """
     p, sub = edge.points, edge.on_substrate
@@ -244,8 +245,3 @@ def subset(edge: LevelledEdge, keep: np.ndarray) -> LevelledEdge:
     """``edge`` with only the points where ``keep`` is True."""
     return dataclasses.replace(edge, points=edge.points[keep], weights=edge.weights[keep],
                                on_substrate=edge.on_substrate[keep])
-
-
-def without_contacts(edge: LevelledEdge, radius: float) -> LevelledEdge:
-    """``edge`` without the points :func:`near_contacts` finds."""
-    return subset(edge, ~near_contacts(edge, radius))

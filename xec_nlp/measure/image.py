@@ -328,7 +328,7 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
 
 
 #: edge points within this many pixels of each contact point are left out of an
-#: image fit (:func:`~xec_nlp.measure.edges.without_contacts`).  Measured on
+#: image fit (:func:`~xec_nlp.measure.edges.near_contacts`).  Measured on
 #: rendered views (README, "Blurred contact lines"): on spheres of 27-40 px
 #: radius the blur-filled air wedge biased w by 3-10 of its sigmas, within 2
 #: with the mask; on 100-170 px spheres the mask moves w by under 1.5 sigmas
