@@ -49,11 +49,11 @@ def main():
             for _ in range(rounds):
                 for name, call in calls.items():
                     t0 = time.perf_counter()
-                    out = call()
+                    call()
                     times[name].append(time.perf_counter() - t0)
-            assert np.array_equal(compiled.run(start.x, p, start.lam_g, start.lam_x)["x"],
-                                  plain(compiled, start.x, p, start.lam_g, start.lam_x)["x"])
-            its = compiled.run(start.x, p, start.lam_g, start.lam_x)["iterations"]
+            ran = calls["run"]()
+            assert np.array_equal(ran["x"], calls["plain"]()["x"])   # the same solve
+            its = ran["iterations"]
             a, b = (1e3 * statistics.median(times[name]) for name in ("run", "plain"))
             print(f"| {n} | {its} | {a:.3f} | {b:.3f} | {b - a:.3f} |", flush=True)
 
