@@ -129,6 +129,10 @@ def test_xec_fit_command(library, model, tmp_path, capsys):
     with open(out / "fits.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 2 and abs(float(rows[0]["k"]) / 3.0 - 1) < 0.1
+    for row in rows:          # every number a plain number (NumPy 2 reprs were "np.float64(...)")
+        for name, text in row.items():
+            if name not in ("file", "success", "message", "warnings") and text:
+                float(text)
     # --resume skips what is done; a missing file is a usage error before any work
     assert fit_main(paths + ["--library", str(lib_path), "--out", str(out), "--resume"]) == 0
     with pytest.raises(SystemExit) as exc:

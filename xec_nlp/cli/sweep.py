@@ -249,7 +249,9 @@ class _Writer:
         row = sol.as_row()
         if self.scale is not None:
             row.update(sol.physical_row(*self.scale))
-        self.writer.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+        # float(v): a NumPy scalar's repr is "np.float64(...)" since NumPy 2
+        self.writer.writerow({k: (repr(float(v)) if isinstance(v, float) else v)
+                              for k, v in row.items()})
         self.fh.flush()
         os.fsync(self.fh.fileno())
         self.failed += not sol.success

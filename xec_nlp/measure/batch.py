@@ -124,8 +124,9 @@ def fit_files(paths, library, csv_path, *, executor: concurrent.futures.Executor
             futures = [executor.submit(fit_file, p, library, **options) for p in todo]
             stream = (f.result() for f in concurrent.futures.as_completed(futures))
         for res in stream:
-            writer.writerow({k: (repr(v) if isinstance(v, float) and math.isfinite(v) else v)
-                             for k, v in res.row.items()})
+            # float(v): a NumPy scalar's repr is "np.float64(...)" since NumPy 2
+            writer.writerow({k: (repr(float(v)) if isinstance(v, float) and math.isfinite(v)
+                                 else v) for k, v in res.row.items()})
             fh.flush()
             os.fsync(fh.fileno())
             bar.update(1)
