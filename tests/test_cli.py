@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.solution import ROW_FIELDS, SI_FIELDS
+from xec_nlp.model.solution import ROW_FIELDS, SI_FIELDS
 from xec_nlp.store import ProfileStore, load_profiles, read_index
 
 

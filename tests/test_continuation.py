@@ -7,9 +7,9 @@ import pytest
 
 import xec_nlp
 from xec_nlp.cli import sweep_main
-from xec_nlp.continuation import _Axis, _predict, _secant_fraction, continuation
-from xec_nlp.ipopt import STEP_OPTIONS
-from xec_nlp.solution import ROW_FIELDS
+from xec_nlp.analyse.continuation import _Axis, _predict, _secant_fraction, continuation
+from xec_nlp.solve.ipopt import STEP_OPTIONS
+from xec_nlp.model.solution import ROW_FIELDS
 from xec_nlp.store import read_index
 
 KS = list(np.geomspace(0.1, 200, 40))  # the paper's default sweep
@@ -209,7 +209,7 @@ def test_step_solver_is_built_only_for_steps_and_agrees():
 
 
 def test_largest_turn():
-    from xec_nlp.geometry import largest_turn
+    from xec_nlp.model.geometry import largest_turn
     assert largest_turn([[0, 0], [1, 0], [2, 0]]) == pytest.approx(0.0)
     assert largest_turn([[0, 0], [1, 0], [1, 1]]) == pytest.approx(math.pi / 2)
     assert largest_turn([[0, 0], [1, 0], [0.5, 0.0]]) == pytest.approx(math.pi)
@@ -223,7 +223,8 @@ def _stiff_wetting_walk(model):
 
 
 def test_folded_warm_steps_are_solved_cold(monkeypatch):
-    from xec_nlp import geometry, outcome
+    from xec_nlp.model import geometry
+    from xec_nlp.solve import outcome
     model = xec_nlp.XECModel(n=100)
     walk = _stiff_wetting_walk(model)
     assert walk.all_succeeded
@@ -241,7 +242,7 @@ def test_folded_warm_steps_are_solved_cold(monkeypatch):
 
 
 def test_a_folded_final_state_is_named(monkeypatch):
-    from xec_nlp import outcome
+    from xec_nlp.solve import outcome
     monkeypatch.setattr(outcome, "FOLD_TURN", 0.0)  # every profile "folds"
     sol = xec_nlp.XECModel(n=50).solve(1.0, 1.95)
     assert sol.success and any("profile folds" in note for note in sol.notes)

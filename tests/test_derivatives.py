@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import problems, starts
+from xec_nlp.model.energy import TERMS
+from xec_nlp.transcribe import cap, profile, starts
 
 
 def central_gradient(f, x, eps):
@@ -22,13 +23,13 @@ def xec_point():
     sol = xec_nlp.solve_xec(2.0, 1.95, n=16)
     rng = np.random.default_rng(0)
     x = sol.x + 1e-3 * rng.standard_normal(sol.x.size)  # off the optimum and off the sphere
-    return problems.xec_problem(16), x, [2.0, 1.95, 1.0, 6.0]
+    return profile.xec_problem(16), x, [2.0, 1.95, 1.0, 6.0]
 
 
 @pytest.mark.parametrize("term", ["hertz", "bulk", "surface", "adhesion"])
 def test_xec_term_derivatives(xec_point, term):
     nlp, x, p = xec_point
-    index = list(xec_nlp.energy.TERMS).index(term)
+    index = list(TERMS).index(term)
     expr = nlp.terms(nlp.x, nlp.p)[index]
     f = ca.Function("f", [nlp.x, nlp.p], [expr])
     grad = ca.Function("g", [nlp.x, nlp.p], [ca.gradient(expr, nlp.x)])
@@ -56,7 +57,7 @@ def test_constraint_jacobian(xec_point):
 
 
 def test_tea_term_derivatives():
-    nlp = problems.tea_problem()
+    nlp = cap.tea_problem()
     x, p = np.array([1.1, 1.4, 1.3]), [5.0, 1.5, 1.0]
     for index in range(4):
         expr = nlp.terms(nlp.x, nlp.p)[index]
@@ -71,7 +72,7 @@ def test_tea_term_derivatives():
 
 
 def test_curvature_corrected_geometry_is_fourth_order():
-    from xec_nlp import geometry
+    from xec_nlp.model import geometry
     h, R = 1.7, 1.3
     errors = []
     for n in (10, 20, 40):
@@ -90,12 +91,12 @@ def test_compiled_and_sx_hessians_agree():
     """The Lagrangian Hessian assembled from the compiled segment kernels against the
     whole-profile SX Hessian: at random points near a cap (random multipliers) and at a
     converged solution with its multipliers, on meshes from the smallest up."""
-    from xec_nlp import kernels, problems
+    from xec_nlp.transcribe import kernels
     if kernels.compiled_kernels() is None:
         pytest.skip("no working C compiler: only the SX Hessian exists here")
     rng = np.random.default_rng(3)
     for n in (8, 9, 40, 200):
-        nlp = problems.xec_problem(n)
+        nlp = profile.xec_problem(n)
         compiled = nlp.derivatives("compiled")["hess_lag"]
         sx = nlp.derivatives("sx")["hess_lag"]
         assert nlp.hessian_path == {"compiled": "compiled", "sx": "sx"}
@@ -110,7 +111,7 @@ def test_compiled_and_sx_hessians_agree():
 
 
 def test_compiled_hessian_solves_alike_and_falls_back_without_a_compiler(tmp_path, monkeypatch):
-    from xec_nlp import kernels
+    from xec_nlp.transcribe import kernels
     if kernels.compiled_kernels() is None:
         pytest.skip("no working C compiler")
     a = xec_nlp.XECModel(n=60, hessian="compiled").solve(3.0, 1.9)

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import fitting
+from xec_nlp.measure import fit as fitting_fit, library as fitting_lib, synthetic as syn
 
 
 @pytest.fixture(scope="module")
 def library():
-    return fitting.build_library(np.geomspace(0.1, 100, 30), np.linspace(1.5, 1.95, 8), n=200)
+    return fitting_lib.build_library(np.geomspace(0.1, 100, 30), np.linspace(1.5, 1.95, 8), n=200)
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ CASES = [(0.37, 1.62, 1), (2.3, 1.81, 2), (13.0, 1.58, 3), (28.0, 1.7, 4)]
 def synthetic(model, library, k, w, rng):
     sol = model.solve(k, w, b=library.b_over_k * k)
     R0 = rng.uniform(10, 60)
-    x, z = fitting.synthetic_edge(sol.profile, R0=R0, tilt_deg=rng.uniform(-2, 2),
+    x, z = syn.synthetic_edge(sol.profile, R0=R0, tilt_deg=rng.uniform(-2, 2),
                                   shift=rng.uniform(-50, 50, 2), noise=0.005, rng=rng)
     return x, z, R0
 
@@ -32,7 +32,7 @@ def synthetic(model, library, k, w, rng):
 @pytest.mark.parametrize("k, w, seed", CASES)
 def test_recovers_k_w_R0_from_synthetic_side_view(library, model, k, w, seed):
     x, z, R0 = synthetic(model, library, k, w, np.random.default_rng(seed))
-    fit = fitting.fit_profile(x, z, library, model=model, gamma=0.02)
+    fit = fitting_fit.fit_profile(x, z, library, model=model, gamma=0.02)
     assert fit.success
     assert abs(fit.k - k) / k < 0.10, (fit.k, k)
     assert abs(fit.w - w) < 0.02, (fit.w, w)
@@ -53,7 +53,7 @@ def test_large_k_over_noise_draws(library, model, k, w):
     the tolerance).  k and R0 stay within 10 % and 1 %."""
     for seed in range(6):
         x, z, R0 = synthetic(model, library, k, w, np.random.default_rng(seed))
-        fit = fitting.fit_profile(x, z, library, model=model)
+        fit = fitting_fit.fit_profile(x, z, library, model=model)
         assert abs(fit.w - w) < 0.02 or (abs(fit.w - w) <= 2.5 * fit.w_std and fit.w_std <= 0.05), \
             (seed, fit.w, fit.w_std)
         assert abs(fit.k - k) / k < 0.10, (fit.k, k, seed)
@@ -63,7 +63,7 @@ def test_large_k_over_noise_draws(library, model, k, w):
 def test_library_round_trips(library, tmp_path):
     path = tmp_path / "lib.npz"
     library.save(path)
-    back = fitting.ProfileLibrary.load(path)
+    back = fitting_lib.ProfileLibrary.load(path)
     assert np.array_equal(back.profiles, library.profiles) and np.array_equal(back.ks, library.ks)
     assert back.version == xec_nlp.__version__ and back.b_over_k == library.b_over_k
     assert back.success.all()
@@ -71,7 +71,7 @@ def test_library_round_trips(library, tmp_path):
 
 def test_similarity_is_zero_on_itself_and_vectorised(library):
     curves = library.curves()
-    S = fitting.similarity(curves, curves[2, 5])
+    S = fitting_lib.similarity(curves, curves[2, 5])
     assert S.shape == curves.shape[:2]
     assert S[2, 5] == 0.0 and np.all(S >= 0)
 
@@ -80,28 +80,28 @@ def test_dask_executor_builds_the_same_library(library):
     distributed = pytest.importorskip("distributed")
     with distributed.Client(processes=False, n_workers=1, threads_per_worker=2,
                             dashboard_address=None) as client:
-        lib = fitting.build_library(library.ks[:6], library.ws[:2], n=200, executor=client.get_executor())
+        lib = fitting_lib.build_library(library.ks[:6], library.ws[:2], n=200, executor=client.get_executor())
     assert np.allclose(lib.profiles, library.profiles[:2, :6], atol=1e-7)
 
 
 def test_bad_profiles_get_clear_errors(library):
     with pytest.raises(ValueError, match="too few points"):
-        fitting.fit_profile(np.arange(10.0), np.zeros(10), library)
+        fitting_fit.fit_profile(np.arange(10.0), np.zeros(10), library)
     with pytest.raises(ValueError, match="NaN"):
-        fitting.fit_profile(np.r_[np.arange(50.0), np.nan], np.zeros(51), library)
+        fitting_fit.fit_profile(np.r_[np.arange(50.0), np.nan], np.zeros(51), library)
     rng = np.random.default_rng(0)
     with pytest.raises(ValueError, match="do not trace an edge"):
-        fitting.fit_profile(rng.normal(size=100), rng.normal(size=100), library)
+        fitting_fit.fit_profile(rng.normal(size=100), rng.normal(size=100), library)
     sol = xec_nlp.solve_xec(2.0, 1.8, n=64)
-    x, z = fitting.synthetic_edge(sol.profile, noise=0.001, rng=1)
+    x, z = syn.synthetic_edge(sol.profile, noise=0.001, rng=1)
     with pytest.raises(ValueError, match="z points down"):
-        fitting.fit_profile(x, -z, library, z_down=False)
+        fitting_fit.fit_profile(x, -z, library, z_down=False)
 
 
 def test_far_outside_the_library_says_so(library, model):
     sol = model.solve(0.02, 1.3, b=library.b_over_k * 0.02)
-    x, z = fitting.synthetic_edge(sol.profile, noise=0.002, rng=3)
-    fit = fitting.fit_profile(x, z, library, model=model)
+    x, z = syn.synthetic_edge(sol.profile, noise=0.002, rng=3)
+    fit = fitting_fit.fit_profile(x, z, library, model=model)
     assert "outside the library range" in fit.message and "nearest library node" in fit.message
     assert abs(fit.k / 0.02 - 1) < 0.10 and abs(fit.w - 1.3) < 0.02   # not bounded by the library
 
@@ -113,7 +113,7 @@ def test_xec_fit_command(library, model, tmp_path, capsys):
     paths = []
     for i, (k, w) in enumerate([(3.0, 1.8), (6.0, 1.85)]):
         sol = model.solve(k, w, b=library.b_over_k * k)
-        x, z = fitting.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=5 + i)
+        x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=5 + i)
         path = tmp_path / f"drop{i}.csv"
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)

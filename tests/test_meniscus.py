@@ -1,4 +1,4 @@
-"""The meniscus-only transcription (xec_nlp.meniscus): against the continuum reference,
+"""The meniscus-only transcription (xec_nlp.transcribe.meniscus): against the continuum reference,
 against the full-profile method, its mesh convergence, warm starts and derivatives."""
 import math
 
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import meniscus
-from xec_nlp.meniscus_model import MeniscusModel
-from xec_nlp.reference import solve_reference
+from xec_nlp.analyse.reference import solve_reference
+from xec_nlp.solve.meniscus_model import MeniscusModel
+from xec_nlp.transcribe import meniscus
 
 
 @pytest.fixture(scope="module")
@@ -96,5 +96,5 @@ def test_meniscus_refuses_what_it_cannot_do():
     with pytest.raises(ValueError, match="method"):
         xec_nlp.solve_xec(1.0, 1.9, method="spline")
     with pytest.raises(ValueError, match="model="):
-        from xec_nlp.landscape import kkt_residuals
+        from xec_nlp.analyse.landscape import kkt_residuals
         kkt_residuals(xec_nlp.solve_xec(1.0, 1.9, n=20, method="meniscus"))

@@ -74,7 +74,7 @@ def test_non_integer_mesh_is_refused():
 
 def test_continuation_reuses_the_model_solve_xec_built():
     import xec_nlp
-    from xec_nlp.solver import cached_xec_model
+    from xec_nlp.solve.api import cached_xec_model
     xec_nlp.solve_xec(1.0, 1.9, n=48)
     model = cached_xec_model(48)
     built = model.__dict__.get("_warm")
@@ -86,7 +86,7 @@ def test_cached_models_are_not_shared_between_threads():
     """Two threads get two models (CasADi solvers must not run concurrently);
     sweeps run on both at once agree; a thread reuses its own model."""
     import threading
-    from xec_nlp.solver import cached_xec_model
+    from xec_nlp.solve.api import cached_xec_model
     models, sweeps = {}, {}
 
     def work(name):

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import energy, landscape, problems, terms
+from xec_nlp.analyse import landscape
+from xec_nlp.model import energy, terms
+from xec_nlp.transcribe import cap, profile
 
 _a = ca.SX.sym("a")
 U = ca.Function("U", [_a], [energy.sneddon(1.0, _a)])           # k = 1
@@ -58,7 +60,7 @@ def test_derivatives_against_finite_differences():
 
 
 def test_term_in_the_xec_nlp_has_finite_difference_derivatives():
-    nlp = problems.xec_problem(16, terms=terms.model_terms(elastic="sneddon"))
+    nlp = profile.xec_problem(16, terms=terms.model_terms(elastic="sneddon"))
     sol = xec_nlp.solve_xec(2.0, 1.95, n=16)
     x = sol.x.copy()
     x[nlp.blocks["a"]] = 0.7                   # inside the law's domain, off the optimum
@@ -76,10 +78,10 @@ def test_term_in_the_xec_nlp_has_finite_difference_derivatives():
 def test_model_bounds_the_contact_radius_and_solves_soft_spheres():
     """The law is defined for a < 1 only: the NLPs bound a there, and the softest
     spheres, whose Hertz contact radius is well above R0, solve inside it."""
-    for nlp in (problems.tea_problem(terms=terms.model_terms(elastic="sneddon")),
-                problems.xec_problem(16, terms=terms.model_terms(elastic="sneddon"))):
+    for nlp in (cap.tea_problem(terms=terms.model_terms(elastic="sneddon")),
+                profile.xec_problem(16, terms=terms.model_terms(elastic="sneddon"))):
         assert nlp.ubx[nlp.blocks["a"]][0] == 1.0
-    assert problems.xec_problem(16).ubx[problems.xec_problem(16).blocks["a"]][0] == np.inf
+    assert profile.xec_problem(16).ubx[profile.xec_problem(16).blocks["a"]][0] == np.inf
     model = xec_nlp.XECModel(n=60, elastic="sneddon")
     for k in (0.1, 1.0, 10.0):
         sol = model.solve(k, 1.95)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import meniscus
-from xec_nlp.meniscus_model import MeniscusModel
-from xec_nlp.reference import solve_reference
+from xec_nlp.analyse.reference import solve_reference
+from xec_nlp.solve.meniscus_model import MeniscusModel
+from xec_nlp.transcribe import meniscus
 
 CASES = [  # (k, split parameters): s_gf in [0, 0.25], s_gel/s in [0.8, 1.2], w_gel != w
     (3.0, {"s_gf": 0.1}),
@@ -132,7 +132,7 @@ def test_split_terms_gradient_and_hessian_against_finite_differences():
 def test_sensitivities_with_respect_to_the_split_parameters():
     """landscape.sensitivity(sol, model) on a split solution: dh/dp and dU/dp for
     s_gel, w_gel, s_gf (and k) against central differences of re-solves."""
-    from xec_nlp.landscape import sensitivity
+    from xec_nlp.analyse.landscape import sensitivity
     model = MeniscusModel(n=60, split=True)
     base = {"k": 3.0, "s_gel": 1.05, "w_gel": 1.9, "s_gf": 0.1}
 
@@ -149,7 +149,7 @@ def test_sensitivities_with_respect_to_the_split_parameters():
 
 
 def test_lift_off_is_an_error_not_a_number():
-    from xec_nlp.meniscus_model import GelLiftOffError
+    from xec_nlp.solve.meniscus_model import GelLiftOffError
     with pytest.raises(GelLiftOffError, match="lifts off"):
         xec_nlp.solve_xec(3.0, 1.9, w_gel=0.5, n=50)
     sol = xec_nlp.solve_xec(3.0, 1.9, w_gel=0.5, n=50, raise_on_failure=False)

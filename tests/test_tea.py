@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import geometry
+from xec_nlp.model import geometry
 
 
 def tea_energy_1d(h, k, w, s=1.0):
@@ -104,7 +104,7 @@ def test_manifold_root_is_the_ipopt_answer(s):
 def test_manifold_solution_satisfies_kkt_independently():
     """KKT residuals of the NLP evaluated (by CasADi, not by the root finder) at the
     closed-form solution and its analytic multipliers."""
-    from xec_nlp.landscape import kkt_residuals
+    from xec_nlp.analyse.landscape import kkt_residuals
     for k in (1e-3, 0.3, 7.0, 300.0, 2e4):
         for w in (0.2, 1.0, 1.95):
             sol = xec_nlp.solve_tea(k, w)
@@ -114,7 +114,7 @@ def test_manifold_solution_satisfies_kkt_independently():
 
 
 def test_manifold_bracket_and_method_choice():
-    from xec_nlp import tea
+    from xec_nlp.solve import manifold as tea
     for w in (0.01, 1.0, 1.999):       # the root lies between the Young-Dupre height and 2
         for k in (1e-8, 1.0, 1e8):
             h, iterations = tea.cap_height(k, w)

@@ -1,4 +1,4 @@
-"""Energy terms as parts (xec_nlp.terms): a user's term or elastic law goes into the
+"""Energy terms as parts (xec_nlp.model.terms): a user's term or elastic law goes into the
 model without touching the solver, and the paper's model is unchanged by the machinery."""
 import math
 
@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import terms
-from xec_nlp.landscape import kkt_residuals
+from xec_nlp.analyse.landscape import kkt_residuals
+from xec_nlp.model import terms
+from xec_nlp.model.solution import ROW_FIELDS
 
 
 def test_elastic_law_given_as_hertz_expression_is_the_default_model():
@@ -29,7 +30,7 @@ def test_added_term_equals_a_shifted_parameter():
     sol, ref = model.solve(2.0, 1.7), xec_nlp.solve_xec(2.0, 1.8, b=6.0, n=60)
     assert sol.energy == pytest.approx(ref.energy, abs=1e-9) and sol.h == pytest.approx(ref.h, abs=1e-8)
     assert sol.terms["extra_adhesion"] == pytest.approx(-0.1 * math.pi * sol.contact_radius**2, rel=1e-12)
-    assert sol.custom_terms and set(sol.as_row()) == set(xec_nlp.solution.ROW_FIELDS)
+    assert sol.custom_terms and set(sol.as_row()) == set(ROW_FIELDS)
     const = terms.Term("offset", (), ("a",), lambda p, q: 0.3 + 0 * q["a"])
     shifted = xec_nlp.XECModel(n=60, terms=terms.DEFAULT_TERMS + (const,)).solve(2.0, 1.8, b=6.0)
     assert shifted.energy == pytest.approx(ref.energy + 0.3, abs=1e-9)

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.reference import solve_reference
+from xec_nlp.analyse.reference import solve_reference
+from xec_nlp.model.solution import ROW_FIELDS
 
 # continuum values agreed by two independent methods (issue #2)
 PUBLISHED = {
@@ -105,7 +106,7 @@ def test_solution_fields_and_profile():
     assert cap_volume + sol.foot_volume == pytest.approx(4 * math.pi / 3, abs=1e-9)
     assert (sol.fun, sol.nit, sol.message) == (sol.energy, sol.iterations, sol.status)
     row = sol.as_row()
-    assert list(row) == list(xec_nlp.solution.ROW_FIELDS)
+    assert list(row) == list(ROW_FIELDS)
 
 
 def test_solver_failure_is_reported():
@@ -187,7 +188,7 @@ def test_a_collapsed_gel_is_flagged_by_the_profile_model_too():
 def test_parameters_outside_the_checked_range_get_a_note():
     """The stability grid's box (k 1e-3..1e5, w/s 0.2..1.999, b/k 0.1..1e5) is where
     every solve was checked; outside it a solution says so, inside it does not."""
-    from xec_nlp.outcome import CHECKED
+    from xec_nlp.solve.outcome import CHECKED
     assert CHECKED["k"] == (1e-3, 1e5)
     for args, name in (((1e-5, 1.9), "k = 1e-05"), ((1.0, 0.1), "w/s = 0.1"),
                        ((1.0, 1.9, 1.0, 0.01), "b/k = 0.01")):

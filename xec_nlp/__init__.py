@@ -6,28 +6,40 @@ Quickstart::
     sol = xec_nlp.solve_xec(k=1.0, w=1.95)      # b = 3k, s = 1, n = 200
     sol.h, sol.R, sol.contact_radius, sol.energy
 
-Modules, one room each: :mod:`~xec_nlp.params` (parameters, units),
-:mod:`~xec_nlp.geometry`, :mod:`~xec_nlp.energy`, :mod:`~xec_nlp.problems`
-(NLP assembly), :mod:`~xec_nlp.solver` (IPOPT), :mod:`~xec_nlp.solution`,
-:mod:`~xec_nlp.continuation` (sweeps in k, w, s or b; 2-D grids), :mod:`~xec_nlp.landscape`
-(reduced Hessian, sensitivities), :mod:`~xec_nlp.bands` (eps-bands),
-:mod:`~xec_nlp.measure` (images, edges, library, fits, populations), :mod:`~xec_nlp.reference`
-(independent continuum solution), :mod:`~xec_nlp.store` (append-only profile files), :mod:`~xec_nlp.plotting` (figures),
-:mod:`~xec_nlp.cli` (the commands).
+The package is laid out as the data flows (each room's opening lines say what it
+owns and what it never does):
+
+* :mod:`xec_nlp.model`: parameters and units, geometry, energy terms, the Solution;
+* :mod:`xec_nlp.transcribe`: how the model becomes a symbolic NLP (full profile,
+  TEA cap, meniscus, Hessian kernels, starts);
+* :mod:`xec_nlp.solve`: IPOPT, built once and re-solved (models, ``solve_xec``);
+* :mod:`xec_nlp.analyse`: continuation, landscape, eps-bands, the continuum reference;
+* :mod:`xec_nlp.measure`: images and edge points in, fits and populations out;
+* :mod:`xec_nlp.cli`: the commands; :mod:`xec_nlp.plotting`: figures;
+  :mod:`xec_nlp.store`, :mod:`xec_nlp.cache`, :mod:`xec_nlp.progress`: outputs,
+  built-once files, progress bars.
+
+The flat module paths of earlier releases (``xec_nlp.solver``,
+``xec_nlp.fitting``, ...) still work with a deprecation warning
+(:mod:`xec_nlp._compat`).
 """
 
-from .params import Params, Units, b_over_k_from_poisson
-from .solution import Solution, SolverError
-from .solver import TEAModel, XECModel, solve_tea, solve_xec
-from .continuation import Sweep, continuation, grid as continuation_grid  # noqa: E402  (function shadows the module name)
-from .landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
-from .bands import energy_band
-from .store import ProfileStore, load_profiles
-from .meniscus_model import GelLiftOffError, MeniscusModel
+from . import _compat
+from ._version import __version__
+from .analyse.bands import energy_band
+from .analyse.continuation import Sweep, continuation, grid as continuation_grid
+from .analyse.landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
 from .measure import (build_library, edges_from_image, fit_image, fit_population, fit_profile,
                       level_edge)
+from .model.params import Params, Units, b_over_k_from_poisson
+from .model.solution import Solution, SolverError
+from .solve.api import solve_tea, solve_xec
+from .solve.meniscus_model import GelLiftOffError, MeniscusModel
+from .solve.tea_model import TEAModel
+from .solve.xec_model import XECModel
+from .store import ProfileStore, load_profiles
 
-__version__ = "0.1.0"
+_MOVED = _compat.install(__name__)
 
 __all__ = [
     "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
@@ -37,3 +49,10 @@ __all__ = [
     "level_edge", "ProfileStore", "load_profiles", "MeniscusModel", "GelLiftOffError",
     "__version__",
 ]
+
+
+def __getattr__(name):
+    """``xec_nlp.solver`` and the other old module paths (deprecated aliases)."""
+    if name in _MOVED:
+        return _MOVED[name]
+    raise AttributeError(f"module 'xec_nlp' has no attribute {name!r}")

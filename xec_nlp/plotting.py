@@ -3,14 +3,14 @@
 matplotlib is imported inside each function (it is an optional extra: ``pip
 install xec_nlp[plot]``).  Every function takes ``ax=None`` (a new figure is
 made) and returns the axes.  Inputs are solutions or column tables (dicts of
-arrays, as :meth:`xec_nlp.continuation.Sweep.table` gives, or a CSV read back).
+arrays, as :meth:`xec_nlp.analyse.continuation.Sweep.table` gives, or a CSV read back).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import geometry
+from .model import geometry
 
 TERM_STYLE = {"hertz": "tab:red", "bulk": "tab:purple", "surface": "tab:blue",
               "adhesion": "tab:green", "energy": "black"}
@@ -171,8 +171,8 @@ def plot_solution(solution, ax=None):
 def plot_tea_landscape(k, w, s=1.0, ax=None, levels=40):
     """TEA energy over (h, R) with the volume-constraint curve (red) and the
     constrained minimiser (the paper's Fig. 3E)."""
-    from .bands import tea_energy_map
-    from .solver import solve_tea
+    from .analyse.bands import tea_energy_map
+    from .solve.api import solve_tea
     ax = _axes(ax)
     h, R, U = tea_energy_map(k, w, s)
     mesh = ax.contourf(h, R, U.T, levels=levels, cmap="viridis")

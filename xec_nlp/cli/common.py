@@ -11,7 +11,7 @@ import argparse
 import math
 import sys
 
-from .. import params
+from ..model import params
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -55,7 +55,7 @@ def finite(name, value, *, low=None, high=None, low_open=True, high_open=True, u
 
 
 def add_elastic_option(group):
-    """``--elastic``: the elastic law (:data:`xec_nlp.terms.ELASTIC_LAWS`), for
+    """``--elastic``: the elastic law (:data:`xec_nlp.model.terms.ELASTIC_LAWS`), for
     ``xec-solve`` and ``xec-sweep``."""
     group.add_argument("--elastic", choices=("hertz", "sneddon"), default="hertz",
                        help="elastic law: hertz (the paper's k a^5/15) or sneddon (the exact "
@@ -98,7 +98,7 @@ def physical_scale(args):
 
 def rigidity_from_young(E, nu, name="--E"):
     """``K`` [Pa] from the option ``name`` (Young's modulus [Pa]) and ``--nu``
-    (:func:`xec_nlp.params.rigidity_from_young`)."""
+    (:func:`xec_nlp.model.params.rigidity_from_young`)."""
     if nu is None:
         raise ValueError(f"{name} needs --nu (K = 4E / (3 (1 - nu^2)))")
     return params.rigidity_from_young(finite(name, E, low=0, unit=" Pa"), nu)

@@ -58,12 +58,13 @@ def main(argv=None) -> int:
     from ..measure.population import fit_population
     parser = _fit_parser()
     args = parser.parse_args(argv)
+    from ..measure import segment
     try:
         import scipy.spatial  # noqa: F401  (edge ingestion)
-        if any(is_image(f) for f in args.files):
-            import skimage  # noqa: F401
     except ImportError:
         parser.error("fitting needs the image extra: pip install 'xec_nlp[image]'")
+    if any(is_image(f) for f in args.files) and not segment.available():
+        parser.error("fitting images needs the image extra: pip install 'xec_nlp[image]'")
     for path in args.files:
         if not os.path.exists(path):
             parser.error(f"file {path} does not exist")

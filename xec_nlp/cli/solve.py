@@ -11,7 +11,7 @@ import math
 import os
 import sys
 
-from ..params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
 from .common import (EXIT_FAILED, EXIT_OK, Parser, add_elastic_option, add_physical_options,
                      finite, physical_scale, rigidity_from_young, usage_error)
 
@@ -195,7 +195,7 @@ def main(argv=None) -> int:
             raise ValueError(f"--plot {args.plot}: its folder does not exist")
     except ValueError as err:
         return usage_error(PROG, err)
-    from ..solver import solve_tea, solve_xec
+    from ..solve.api import solve_tea, solve_xec
     if args.model == "tea":
         sol = solve_tea(params.k, params.w, params.s, n_profile=args.n, elastic=args.elastic,
                         raise_on_failure=False)

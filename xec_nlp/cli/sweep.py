@@ -2,7 +2,7 @@
 
 Checks the parsed options (:mod:`.sweep_options` defines them) and plans the
 sweep (:func:`plan`), walks each row of the sweep by
-:func:`xec_nlp.continuation` (:func:`run_sweep`), appends every point to
+:func:`xec_nlp.analyse.continuation` (:func:`run_sweep`), appends every point to
 ``sweep.csv`` and the profile store as it is solved, and draws the figures
 from what was written (:func:`make_figures`).
 """
@@ -19,11 +19,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..continuation import VARIABLES, continuation, point_params
-from ..params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..analyse.continuation import VARIABLES, continuation, point_params
+from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..model.solution import ROW_FIELDS, SI_FIELDS
 from ..progress import progress
-from ..solution import ROW_FIELDS, SI_FIELDS
-from ..solver import TEAModel, XECModel
+from ..solve.meniscus_model import MeniscusModel
+from ..solve.tea_model import TEAModel
+from ..solve.xec_model import XECModel
 from ..store import ProfileStore
 from .common import EXIT_FAILED, EXIT_OK, finite, physical_scale, rigidity_from_young, usage_error
 from .sweep_figures import make_figures
@@ -277,7 +279,6 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False) -> dict:
     solvers = {"xec": XECModel(n=pl.n, elastic=pl.elastic),
                "tea": TEAModel(n_profile=pl.n, elastic=pl.elastic)}
     if pl.method == "meniscus":
-        from ..meniscus_model import MeniscusModel
         solvers["xec"] = MeniscusModel(n=pl.n, split=pl.split, elastic=pl.elastic)
     timing = {}
     todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models

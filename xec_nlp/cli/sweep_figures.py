@@ -12,8 +12,8 @@ import os
 
 import numpy as np
 
-from ..continuation import continuation
-from ..solution import ROW_FIELDS, TEXT_FIELDS
+from ..analyse.continuation import continuation
+from ..model.solution import ROW_FIELDS, TEXT_FIELDS
 
 MORPHOLOGY_KS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200)
 

@@ -5,8 +5,8 @@ Room: *CLI*.  :mod:`xec_nlp.cli.sweep` turns the parsed options into a plan and 
 
 from __future__ import annotations
 
-from ..continuation import VARIABLES
-from ..params import DEFAULT_B_OVER_K
+from ..analyse.continuation import VARIABLES
+from ..model.params import DEFAULT_B_OVER_K
 from .common import Parser, add_elastic_option, add_physical_options
 
 PROG = "xec-sweep"

@@ -34,8 +34,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..solve.xec_model import XECModel
 from .edges import LevelledEdge, level_edge
-from .library import ProfileLibrary
+from .library import ProfileLibrary, default_library
 
 PARAMS = ("log_k", "w", "log_R0", "axis", "z0", "tilt")
 W_RANGE = (0.02, 1.998)
@@ -322,8 +323,6 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     edge : LevelledEdge, optional
         An already levelled edge (then ``x, z`` are ignored).
     """
-    from ..solver import XECModel
-    from .library import default_library
     if edge is None:
         edge = level_edge(x, z, z_down=z_down)
     library = default_library() if library is None else library

@@ -1,34 +1,23 @@
-"""Edges from side-view images: sub-pixel edge points, glass line, contact angles.
+"""One side view: its edge map (glass line, contact angles) and the fit of the model to it.
 
-Room: *measurement* (images).  The only module that imports scikit-image
-(the optional extra ``[image]``).  Input: a brightfield side view (glass and
+Room: *measurement* (images).  Input: a brightfield side view (glass and
 sphere dark on bright air, or inverted), as a 2-D or colour array or a file
-(PNG, TIFF, BMP, JPEG; 8 or 16 bit).  Output: an :class:`EdgeMap` in the
-length unit of ``pixel_size`` with ``z`` up.
+(PNG, TIFF, BMP, JPEG; 8 or 16 bit).  The pixel work (segmentation and the
+sub-pixel outline, the only use of scikit-image) is :mod:`~xec_nlp.measure.segment`;
+:func:`edges_from_image` levels that outline with
+:func:`xec_nlp.measure.edges.level_edge` (which keeps only the edge above the
+highest flat line: the glass's top, not its lower edge or a reflection inside
+it), measures the contact angles (:mod:`~xec_nlp.measure.contact`) and returns
+an :class:`EdgeMap` in the length unit of ``pixel_size`` with ``z`` up;
+:func:`fit_image` fits the model to it.
 
-Steps: grey levels scaled by their 99.5 percentile; contrast
-detected from the top rows (air) unless ``inverted`` is given; uneven
-illumination divided out by a quadratic surface fitted to the air; the dark
-phase thresholded half-way between air and object, holes filled (the bright
-lensing spot inside a sphere), specks removed, a pipette or needle that
-reaches down from the top border cut off where it widens into the object;
-the largest dark component kept; its outline traced at sub-pixel precision
-by ``skimage.measure.find_contours`` on the lightly smoothed grey image, at
-the level half-way between the air and the *sphere's* grey (its upper part:
-a grey glass or the reflection in it would otherwise shift the sphere's edge).
+The outline is the iso-contour half-way between air and the *sphere's* grey.
 Moving the points to the maximum of the gradient magnitude instead (for all
 points, or for the glass's only) was measured on rendered views and biased
 stiff spheres (k = 150: w +0.04 to +0.05, k = 60: -0.05) where the iso-contour
 is within 0.02; a grey glass with the sphere's reflection in it remains the
 case the iso-contour gets wrong: the fit moves such a glass's points to its
 own step (:mod:`xec_nlp.measure.glass`).
-The glass line, the orientation and the strays are then those of
-:func:`xec_nlp.measure.edges.level_edge`, which keeps only the edge above
-the highest flat line (the glass's top, not its lower edge or a reflection
-inside it).  Contact angles: on either side, a circle fitted to the edge
-within a quarter of the base width of the contact point, intersected with the
-glass line, the angle measured inside the object; their change for a
-one-pixel shift of the glass line is reported too.
 """
 
 from __future__ import annotations
@@ -39,54 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .edges import LevelledEdge, connected_components, level_edge
+from .contact import contact_angles, side_angle
+from .edges import LevelledEdge, level_edge
 from .glass import glass_moved, glass_shift
-from .substrate import circle_fit, kdtree
-
-SMOOTH_PX = 1.0
-
-
-def _skimage():
-    try:
-        import skimage.color
-        import skimage.filters
-        import skimage.io
-        import skimage.measure
-        import skimage.morphology
-    except ImportError as err:
-        raise ImportError("image input needs scikit-image: pip install 'xec_nlp[image]'") from err
-    return skimage
-
-
-def load_image(image) -> np.ndarray:
-    """A 2-D float array in [0, 1] (scaled by the 99.5 percentile) from an
-    array or a file (grey or colour, 8 or 16 bit)."""
-    ski = _skimage()
-    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
-        import os
-        if not os.path.exists(image):
-            raise FileNotFoundError(f"image file {image} does not exist")
-        arr = ski.io.imread(image)
-    else:
-        arr = np.asarray(image)
-    if arr.ndim == 3 and arr.shape[-1] in (3, 4):
-        arr = ski.color.rgb2gray(arr[..., :3].astype(float) / (np.iinfo(arr.dtype).max
-                                                               if arr.dtype.kind in "ui" else 1.0))
-    elif arr.ndim != 2:
-        raise ValueError(f"image must be 2-D (grey) or colour (rows, cols, 3|4), got shape {arr.shape}")
-    arr = arr.astype(float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("image contains NaN or infinite values")
-    if min(arr.shape) < 16:
-        raise ValueError(f"image of {arr.shape} pixels is too small")
-    lo, hi = np.percentile(arr, [0.5, 99.5])
-    if hi <= lo or hi <= 0:
-        raise ValueError("image has no contrast (all pixels alike)")
-    # scaled, not stretched: illumination multiplies the grey levels, so only
-    # with zero kept at zero does dividing by the air's background make the
-    # object's grey uniform across the image (a stretch would leave the glass,
-    # lit differently from the sphere's top, at another grey)
-    return np.clip(arr / hi, 0.0, 1.0)
+from .segment import contour_points, load_image, segment
 
 
 @dataclass
@@ -140,128 +85,6 @@ class EdgeMap:
                                 self.shape[0] - 1 - points[:, 1] / self.pixel_size])
 
 
-def _background(img, air, degree=2, samples=20000, rng=0):
-    """Quadratic illumination surface fitted to the air pixels."""
-    rows, cols = np.nonzero(air)
-    if rows.size < 50:
-        return np.ones_like(img)
-    pick = np.random.default_rng(rng).choice(rows.size, size=min(samples, rows.size), replace=False)
-    r, c = rows[pick] / img.shape[0], cols[pick] / img.shape[1]
-    terms = [r**i * c**j for i in range(degree + 1) for j in range(degree + 1 - i)]
-    coef, *_ = np.linalg.lstsq(np.column_stack(terms), img[rows[pick], cols[pick]], rcond=None)
-    R, C = np.mgrid[0:img.shape[0], 0:img.shape[1]]
-    R, C = R / img.shape[0], C / img.shape[1]
-    surf = sum(k * R**i * C**j for k, (i, j) in zip(
-        coef, [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]))
-    return np.maximum(surf, 0.05 * max(float(np.median(img[air])), 1e-3))
-
-
-def _cut_needle(mask):
-    """Remove a dark object reaching down from the top border, down to where it widens."""
-    top = np.flatnonzero(mask[0])
-    if top.size == 0:
-        return mask, False
-    c0, c1 = top.min(), top.max()
-    width = c1 - c0 + 1
-    if width > 0.3 * mask.shape[1]:
-        return mask, False          # not a needle: the object fills the top
-    band = slice(max(c0 - width, 0), min(c1 + width + 1, mask.shape[1]))
-    out = mask.copy()
-    for r in range(mask.shape[0]):
-        row = mask[r, band]
-        if row.sum() > 1.6 * width or row.sum() == 0:
-            break
-        out[r, band] = False
-    return out, True
-
-
-def _segment(img, inverted):
-    ski = _skimage()
-    from scipy import ndimage
-    g = ski.filters.gaussian(img, SMOOTH_PX)
-    if inverted is None:
-        top = np.median(g[: max(2, g.shape[0] // 20)])
-        inverted = bool(top < 0.5)
-    if inverted:
-        g = 1.0 - g
-    air = g > ski.filters.threshold_otsu(g)
-    g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
-    air_level = float(np.median(g[air]))
-    dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
-    mask = g < 0.5 * (air_level + dark_level)
-    mask, needle = _cut_needle(mask)
-    mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
-    labels = ski.measure.label(mask)
-    if labels.max() == 0:
-        raise ValueError("no dark object in the image (is it brightfield? pass inverted=True otherwise)")
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
-    # the sphere's own grey: the top quarter of the object, far from the glass
-    rows = np.flatnonzero(obj.any(axis=1))
-    top = obj & (np.arange(obj.shape[0])[:, None] <= rows[0] + 0.25 * (rows[-1] - rows[0]))
-    body = ndimage.binary_erosion(top, iterations=2)
-    if body.sum() > 20:
-        dark_level = float(np.median(g[body]))
-    level = 0.5 * (air_level + dark_level)
-    return g, obj, level, inverted, needle, air_level, dark_level
-
-
-def _contour_points(g, obj, level):
-    """Sub-pixel outline of ``obj`` at ``level`` on the grey image ``g``, as (row, col)."""
-    ski = _skimage()
-    from scipy import ndimage
-    near = ndimage.binary_dilation(obj, iterations=3)
-    inner = ndimage.binary_erosion(obj, iterations=3)
-    comp = np.where(near, g, max(1.0, level * 2))            # other objects -> air
-    comp = np.where(inner, level * 0.5, comp)               # texture, bright spots inside -> object
-    contours = ski.measure.find_contours(comp, level)
-    pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
-    rows, cols = g.shape
-    inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
-    return pts[inside]
-
-
-def _side_angle(edge: LevelledEdge, sign, floor, shift=0.0):
-    """Contact point and angle [deg] on one side (sign -1 left, +1 right) with
-    the glass line moved up by ``shift``; ``floor`` is the lowest height
-    above the glass that counts as object (a pixel or two)."""
-    p = edge.points - np.array([0.0, shift])
-    zmin = max(3.0 * edge.noise, floor)
-    zmax = zmin + 0.3 * edge.apex
-    p = p[((p[:, 0] - edge.axis) * sign > 0) & (p[:, 1] > zmin) & (p[:, 1] < zmax)]
-    if len(p) < 6:
-        return (math.nan, math.nan), math.nan
-    # the object's own outline: the connected piece that reaches up into the
-    # body (bumps of a ragged glass edge above zmin are pieces of their own)
-    spacing = float(np.median(kdtree(p).query(p, k=2)[0][:, 1]))
-    labels = connected_components(p, 4.0 * max(spacing, floor))
-    p = p[labels == labels[np.argmax(p[:, 1])]]
-    low = p[p[:, 1] < zmin + 0.1 * edge.apex]
-    if len(low) < 3:
-        return (math.nan, math.nan), math.nan
-    xc = float(low[np.argmax((low[:, 0] - edge.axis) * sign), 0])
-    reach = 0.5 * abs(xc - edge.axis)           # a quarter of the base width
-    local = p[np.hypot(p[:, 0] - xc, p[:, 1]) < reach]
-    if len(local) < 6:
-        return (xc, 0.0), math.nan
-    cx, cz, r = circle_fit(local[:, 0], local[:, 1])
-    if r <= abs(cz):   # the circle does not reach the glass: a point contact
-        return (cx, 0.0), 180.0
-    roots = cx + np.array([-1.0, 1.0]) * math.sqrt(r * r - cz * cz)
-    x0 = float(roots[np.argmin(np.abs(roots - xc))])
-    # tangent of the circle at (x0, 0), pointing up along the edge
-    tx, tz = cz, x0 - cx
-    if tz < 0:
-        tx, tz = -tx, -tz
-    return (x0, 0.0), math.degrees(math.atan2(tz, -sign * tx))
-
-
-def contact_angles(edge: LevelledEdge, floor=1.0):
-    """Left and right contact points (levelled frame) and angles [deg]."""
-    out = [_side_angle(edge, s, floor) for s in (-1, 1)]
-    return tuple(o[0] for o in out), tuple(o[1] for o in out)
-
 
 def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_tilt_deg=8.0) -> EdgeMap:
     """Edge map of a side view; see the module docs.
@@ -285,10 +108,10 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     saturated = float(np.mean(img >= 0.999))
     if saturated > 0.9:
         warnings.append(f"{100 * saturated:.0f} % of the pixels are saturated")
-    g, obj, level, inv, needle, air_level, dark_level = _segment(img, inverted)
+    g, obj, level, inv, needle, air_level, dark_level = segment(img, inverted)
     if air_level - dark_level < 0.15 * air_level:
         warnings.append("low contrast between object and air")
-    rc = _contour_points(g, obj, level)
+    rc = contour_points(g, obj, level)
     rows = img.shape[0]
     pts = np.column_stack([rc[:, 1] * pixel_size, (rows - 1 - rc[:, 0]) * pixel_size])
     try:
@@ -302,7 +125,7 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     warnings.extend(edge.warnings)
     shift = glass_shift(g, edge, level, pixel_size, dark_level, air_level)
     (cl, cr), angles = contact_angles(edge, 1.5 * pixel_size)
-    shifted = [_side_angle(edge, s, 1.5 * pixel_size, shift=pixel_size)[1] for s in (-1, 1)]
+    shifted = [side_angle(edge, s, 1.5 * pixel_size, shift=pixel_size)[1] for s in (-1, 1)]
     per_px = tuple(b - a for a, b in zip(angles, shifted))
     contact = tuple(tuple(edge.to_input_frame(np.array([c]))[0]) for c in (cl, cr))
     slope = math.tan(edge.tilt) * (-1 if edge.z_down else 1)
@@ -332,6 +155,7 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
 #: rendered views (README, "Blurred contact lines"): on spheres of 27-40 px
 #: radius the blur-filled air wedge biased w by 3-10 of its sigmas, within 2
 #: with the mask; on 100-170 px spheres the mask moves w by under 1.5 sigmas
+
 #: (2 px; 8 px biased them by -1.5 to -3.1)
 CONTACT_MASK_PX = 2.0
 #: on a glass lighter than the sphere (with the sphere's reflection in it) the
@@ -424,3 +248,4 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     fit.edge_map = emap
     fit.warnings = list(dict.fromkeys(emap.warnings + fit.warnings))
     return fit
+

@@ -17,9 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._version import __version__
+from ..analyse.continuation import continuation
 from ..cache import cache_dir
-from ..params import b_over_k_from_poisson
+from ..model.params import b_over_k_from_poisson
 from ..progress import progress
+from ..solve.ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS
+from ..solve.xec_model import XECModel
 
 U_POINTS = 101
 PAPER_NU = 0.48
@@ -48,7 +52,6 @@ def similarity(library_curves: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 def _library_column(w, ks, n, b_over_k):
     """Continuation in k at one w (runs in a worker process)."""
-    from ..continuation import continuation
     sweep = continuation(ks, w=w, b_over_k=b_over_k, n=n)
     return (np.array([s.profile for s in sweep]), np.array([s.energy for s in sweep]),
             np.array([s.success for s in sweep]))
@@ -136,7 +139,6 @@ def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Exe
     show_progress : bool, optional
         Progress bar with time remaining (default: only on a terminal).
     """
-    from .. import __version__
     ks = np.asarray(ks, dtype=float)
     ws = np.asarray(ws, dtype=float)
     if ks.size == 0 or ws.size == 0:
@@ -168,8 +170,6 @@ def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
     once and cached as ``<cache_dir()>/library-<hash>.npz`` (the hash covers
     the grid, ``n``, ``b/k``, the package version, the solver's IPOPT options and
     the continuation's secant fraction)."""
-    from .. import __version__
-    from ..solver import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, XECModel
     b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
     key = repr((tuple(np.round(ks, 10)), tuple(np.round(ws, 10)), int(n), round(b_over_k, 12),
                 __version__, sorted(COLD_OPTIONS.items()), sorted(WARM_OPTIONS.items()),

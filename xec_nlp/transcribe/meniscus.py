@@ -1,8 +1,8 @@
 """The XEC model with only the foot meshed: the detach point is a variable.
 
-Room: *problem* (a second transcription of the same energy; never calls IPOPT).
+Room: *transcription* (a second transcription of the same energy; never calls IPOPT).
 
-The full-profile transcription (:func:`xec_nlp.problems.xec_problem`) meshes the
+The full-profile transcription (:func:`xec_nlp.transcribe.profile.xec_problem`) meshes the
 whole free surface from the contact line to the top, most of it lying on the
 cap's sphere.  Here the mesh covers only the meniscus, from the contact line
 ``(rho_0, 0)`` to the *detach point* ``D`` where it leaves the sphere, at polar
@@ -23,7 +23,7 @@ spurious minimum 5e-6 below the continuum one); ``z`` monotone up to ``D``.
 Area and volume are curvature-corrected as in the full profile, with the
 curvature at ``D`` taken from its neighbour (``end="free"``).
 
-The energy terms are those of :mod:`xec_nlp.terms` with
+The energy terms are those of :mod:`xec_nlp.model.terms` with
 ``free_area = meniscus area + exposed cap``.
 """
 
@@ -34,11 +34,12 @@ import math
 import casadi as ca
 import numpy as np
 
-from . import geometry
-from .geometry import SPHERE_VOLUME
-from .terms import elastic_name
-from .problems import (NLP, Layout, _blocks, _bounds, _custom, _term_expressions,
-                       mesh_fractions)
+from ..model import geometry
+from ..model.geometry import SPHERE_VOLUME
+from ..model.terms import SPLIT_TERMS, assemble as _term_expressions, elastic_name
+from ..model.terms import is_custom as _custom
+from .nlp import NLP, Layout, _blocks, _bounds
+from .profile import mesh_fractions
 from .starts import node_positions
 
 CONSTRAINTS = ("foot", "dv", "cap", "segments", "exclusion", "arcs", "monotone")
@@ -73,9 +74,8 @@ def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
     """The XEC model with ``n`` segments on the meniscus only (see module docs).
 
     ``split``: the parameter vector carries ``s_gel, w_gel, s_gf`` too and the
-    terms default to :data:`xec_nlp.terms.SPLIT_TERMS`.
+    terms default to :data:`xec_nlp.model.terms.SPLIT_TERMS`.
     """
-    from .terms import SPLIT_TERMS
     layout = meniscus_layout(n)
     n = layout.n
     rho_free, z_free = ca.SX.sym("rho", n), ca.SX.sym("z", n - 1)

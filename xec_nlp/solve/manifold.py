@@ -29,10 +29,10 @@ import math
 
 import numpy as np
 
-from . import geometry
-from .geometry import SPHERE_AREA, SPHERE_VOLUME
-from .params import Params
-from .solution import Solution
+from ..model import geometry
+from ..model.geometry import SPHERE_AREA, SPHERE_VOLUME
+from ..model.params import Params
+from ..model.solution import Solution
 
 PI = math.pi
 

@@ -1,8 +1,8 @@
-"""An IPOPT run turned into a :class:`~xec_nlp.solution.Solution`.
+"""An IPOPT run turned into a :class:`~xec_nlp.model.solution.Solution`.
 
 Room: *solver* (the reporting side).  Reads a transcription's layout and terms
-function; knows nothing of start strategies (:mod:`xec_nlp.solver`) or of
-IPOPT's options (:mod:`xec_nlp.ipopt`).
+function; knows nothing of start strategies (:mod:`xec_nlp.solve.xec_model`) or of
+IPOPT's options (:mod:`xec_nlp.solve.ipopt`).
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import math
 
 import numpy as np
 
-from . import geometry
-from .geometry import SPHERE_VOLUME
-from .params import Params
-from .solution import Solution, SolverError
+from ..model import geometry
+from ..model.geometry import SPHERE_VOLUME
+from ..model.params import Params
+from ..model.solution import Solution, SolverError
 
 
 def micro_angle(profile: np.ndarray) -> float:
@@ -56,7 +56,7 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
 #: A profile turning by more than this at a vertex [rad] is folded (:func:`folded`):
 #: 90 degrees.  A cap on 8 segments turns by about 25 at a vertex; where a tiny
 #: foot meets a stiff cap the cold solves of the stability grid turn by up to 87
-#: (n = 25 to 1600, ``scripts/stability.py``'s ``largest_turn_deg``), none by more.
+#: (n = 25 to 1600, ``scripts/reports/stability.py``'s ``largest_turn_deg``), none by more.
 FOLD_TURN = math.pi / 2
 
 
@@ -66,7 +66,7 @@ def folded(profile) -> bool:
     along k at k >= 1000 with w >= 1.95 or b/k >= 1000 used to drift into profiles
     whose first segments double back on the glass, lower than the cold solve and
     than the mesh-converged energy (up to 4x at n = 100), with contact radii up to
-    twice too large (``scripts/walk_stability.py --per-decade 10``)."""
+    twice too large (``scripts/reports/walk_stability.py --per-decade 10``)."""
     return geometry.largest_turn(profile) > FOLD_TURN
 
 
@@ -93,7 +93,7 @@ COLLAPSED_FOOT = 0.5
 
 
 #: The full-profile model's parameters checked case by case (the stability grid,
-#: ``scripts/stability.py``: every case converged, none on a spurious branch);
+#: ``scripts/reports/stability.py``: every case converged, none on a spurious branch);
 #: a solve outside gets a note.  ``w`` in units of ``s``.
 CHECKED = {"k": (1e-3, 1e5), "w/s": (0.2, 1.999), "b/k": (0.1, 1e5)}
 
@@ -104,7 +104,7 @@ def _unchecked(sol) -> list:
         return []
     values = {"k": p.k, "w/s": p.w / p.s, "b/k": p.b / p.k}
     return [f"{name} = {values[name]:g} lies outside {lo:g} .. {hi:g}, the range of the "
-            f"stability grid on which every solve was checked (scripts/stability.py): check "
+            f"stability grid on which every solve was checked (scripts/reports/stability.py): check "
             f"the answer on a finer mesh or by a continuation from inside"
             for name, (lo, hi) in CHECKED.items() if not lo <= values[name] <= hi]
 

@@ -1,10 +1,10 @@
 """IPOPT itself: its options, and an NLP with its ``nlpsol`` built once.
 
 Room: *solver* (the IPOPT side).  :class:`CompiledNLP` hands ``nlpsol`` the
-derivatives the problem room assembles (:meth:`xec_nlp.problems.NLP.derivatives`)
+derivatives the problem room assembles (:meth:`xec_nlp.transcribe.nlp.NLP.derivatives`)
 and turns one IPOPT run into plain arrays and a status.  The options below were
 chosen by measurement (README, "IPOPT options").  Knows nothing of the models'
-start strategies (:mod:`xec_nlp.solver`).
+start strategies (:mod:`xec_nlp.solve.xec_model`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import threading
 import casadi as ca
 import numpy as np
 
-from . import kernels, problems
+from ..transcribe import kernels
+from ..transcribe.nlp import NLP
 
 #: IPOPT options of a cold solve.  A small initial barrier parameter and bound
 #: push matter: the start lies on hundreds of exclusion constraints.  Chosen by
@@ -26,7 +27,7 @@ from . import kernels, problems
 #: (``mumps_pivot_order = 6``: same iterations, 10-20 % less time at n >= 400)
 #: and no MUMPS scaling (``mumps_permuting_scaling = 0``, ``mumps_scaling = 0``:
 #: the same iterations on all 1296 cases, energies within 3e-11; 7-21 % less
-#: time per solve at n = 200-800, ``scripts/bench_options.py``; 0-28 % on the
+#: time per solve at n = 200-800, ``scripts/bench/options.py``; 0-28 % on the
 #: grid's totals at n = 400-1600, whose runs vary by 10 %).
 COLD_OPTIONS = {"tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
                 "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8,
@@ -46,7 +47,7 @@ WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_fa
 #: landscape query started from a minimum), on top of :data:`WARM_OPTIONS`.
 #: Such a start is a converged point of a neighbouring problem: IPOPT can start
 #: at the final barrier parameter instead of spending two iterations lowering it
-#: from 1e-9.  Measured on 40-point k-sweeps (``scripts/predictor.py
+#: from 1e-9.  Measured on 40-point k-sweeps (``scripts/bench/predictor.py
 #: --step-mu-init 1e-9 1e-12``, five (w, b/k) cases): 10-13 % fewer iterations
 #: at n = 200, up to 22 % fewer at n = 800 (2 % more at w = 0.5), energies
 #: within 1e-11; an iteration costs a few % more, a step 8-9 % less time in
@@ -61,7 +62,7 @@ def one_solve_at_a_time(solve):
     """Decorator of a model's ``solve``: calls from several threads take turns.  A
     model's CasADi solvers and their buffers are not reentrant (two threads solving
     on one ``XECModel`` crashed the process); models cached per thread
-    (:func:`xec_nlp.solver.cached_xec_model`) still run in parallel."""
+    (:func:`xec_nlp.solve.api.cached_xec_model`) still run in parallel."""
     @functools.wraps(solve)
     def serialised(self, *args, **kwargs):
         with self.__dict__.setdefault("_solve_lock", threading.RLock()):
@@ -78,9 +79,9 @@ def merged_options(base: dict, user: dict) -> dict:
 
 
 class CompiledNLP:
-    """An :class:`~xec_nlp.problems.NLP` with its IPOPT ``nlpsol``, built once."""
+    """An :class:`~xec_nlp.transcribe.nlp.NLP` with its IPOPT ``nlpsol``, built once."""
 
-    def __init__(self, nlp: problems.NLP, ipopt_options: dict, name: str, hessian: str = "auto"):
+    def __init__(self, nlp: NLP, ipopt_options: dict, name: str, hessian: str = "auto"):
         self.nlp = nlp
         # our own grad_f, and no NLP gradient function (it would only serve lam_p,
         # which nothing here reads): nlpsol builds 5x faster at n = 3200
@@ -91,7 +92,7 @@ class CompiledNLP:
             opts.update(derivatives)
         else:
             opts.update({key: derivatives[key] for key in ("grad_f", "jac_g")})
-        #: ``"compiled"`` (segment kernels, :mod:`xec_nlp.kernels`) or ``"sx"``
+        #: ``"compiled"`` (segment kernels, :mod:`xec_nlp.transcribe.kernels`) or ``"sx"``
         self.hessian_path = nlp.hessian_path[kernels.hessian_mode(hessian)]
         self.solver = ca.nlpsol(name, "ipopt", {"x": nlp.x, "p": nlp.p, "f": nlp.f, "g": nlp.g}, opts)
 
@@ -100,7 +101,7 @@ class CompiledNLP:
         """The solver's inputs and outputs as NumPy arrays bound to a CasADi
         ``FunctionBuffer``: a run copies into and out of them instead of converting
         eight arrays to ``DM`` and back (0.36 of the 1.03 ms a run that does no
-        iteration took at n = 200, ``scripts/bench_call.py``).  The buffer's ``stats()`` give each run's own
+        iteration took at n = 200, ``scripts/bench/call.py``).  The buffer's ``stats()`` give each run's own
         ``iter_count`` and ``return_status``; its ``n_call_*`` counters add up over runs."""
         solver = self.solver
         buffer, evaluate = solver.buffer()

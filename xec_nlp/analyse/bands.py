@@ -13,10 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import geometry
+from ..model import geometry
+from ..model.solution import Solution
+from ..solve.api import cached_tea_model, cached_xec_model
+from ..solve.manifold import energy_on_manifold as _tea_energy_on_manifold
+from ..solve.xec_model import XECModel
 from .landscape import DegenerateActiveSetError, reduced_hessian
-from .solution import Solution
-from .solver import XECModel, _tea_energy_on_manifold, cached_tea_model, cached_xec_model
 
 
 @dataclass

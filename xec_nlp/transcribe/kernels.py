@@ -1,6 +1,6 @@
 """The Hessian of the profile sums from one compiled per-segment kernel.
 
-Room: *method* (derivatives of the XEC transcription).  Knows the profile's
+Room: *transcription* (derivatives of the full profile).  Knows the profile's
 vertex layout and CasADi; never calls IPOPT.
 
 The free-surface area and the volume of the XEC profile are sums over segments
@@ -38,9 +38,9 @@ import threading
 import casadi as ca
 import numpy as np
 
-from . import geometry
-from .cache import cache_dir
-from .geometry import SPHERE_VOLUME
+from ..cache import cache_dir
+from ..model import geometry
+from ..model.geometry import SPHERE_VOLUME
 
 log = logging.getLogger("xec_nlp")
 

@@ -18,9 +18,11 @@ from typing import Callable
 
 import numpy as np
 
-from .params import Params
-from .solution import ROW_FIELDS, Solution
-from .solver import TEAModel, XECModel, cached_tea_model, cached_xec_model
+from ..model.params import Params
+from ..model.solution import ROW_FIELDS, Solution
+from ..solve.api import cached_meniscus_model, cached_tea_model, cached_xec_model
+from ..solve.tea_model import TEAModel
+from ..solve.xec_model import XECModel
 
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
@@ -162,7 +164,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         Fixed bulk modulus (instead of ``b_over_k * k``).
     solver : XECModel or TEAModel, optional
         A model to reuse (its ``n`` wins over ``n``); default: the cached
-        model of :func:`~xec_nlp.solver.solve_xec` for ``n``.
+        model of :func:`~xec_nlp.solve.api.solve_xec` for ``n``.
     max_halvings : int
         How many times a failed step is halved before giving up.
     predictor : bool or float
@@ -200,7 +202,6 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     if split and model == "tea":
         raise ValueError("split gel / fluid surfaces: use model='xec' (the dry cap is compared)")
     if solver is None and split:
-        from .meniscus_model import cached_meniscus_model
         solver = cached_meniscus_model(n, split=True)
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
         solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)

@@ -1,6 +1,6 @@
 """Material parameters of the model: validation and physical units.
 
-Room: *problem parameters*. Nothing here knows about CasADi or IPOPT.
+Room: *model* (parameters).  Nothing here knows about CasADi or IPOPT.
 
 The paper's scaling (Materials and Methods of the source paper) uses a
 pressure scale ``kappa`` with ``kappa * R0 = gamma``, so that
@@ -42,6 +42,18 @@ def _finite(name: str, value, allow_inf: bool = False) -> float:
     return value
 
 
+def whole_number(name: str, value, minimum: int) -> int:
+    """``value`` as an int when it is a whole number >= ``minimum`` (10.0 is 10, 10.5 is
+    not), else a ValueError naming it."""
+    try:
+        ok = int(value) == value and value >= minimum
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} = {value!r} must be a whole number >= {minimum}")
+    return int(value)
+
+
 def b_over_k_from_poisson(nu: float) -> float:
     """Ratio ``b / k = (1 - nu^2) / (4 (1 - 2 nu))`` of the paper, for ``-1 < nu < 0.5``."""
     nu = _finite("nu", nu)
@@ -79,7 +91,7 @@ class Params:
         (``None``: equal to ``s`` and ``w``, the paper's assumption).
     s_gf : float, default 0
         Interfacial tension between the gel and its own fluid (>= 0; ``None``: 0).  The split
-        values need the meniscus transcription (:mod:`xec_nlp.meniscus`).  The
+        values need the meniscus transcription (:mod:`xec_nlp.transcribe.meniscus`).  The
         fluid meets the gel at ``cos(theta_gel) = (s_gel - s_gf) / s``, which must
         not exceed 1 (else a film would wet the whole cap: outside this model).
     """

@@ -1,6 +1,6 @@
 """An independent continuum solution of the XEC model (meniscus shooting).
 
-Room: *reference*.  This does not use the NLP discretisation at all.  At
+Room: *analysis* (an independent reference).  This does not use the NLP discretisation at all.  At
 equilibrium the fluid foot is a surface of constant mean curvature: its
 profile obeys the Young–Laplace equation
 
@@ -30,13 +30,15 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .energy import TERMS
-from .params import Params
+from ..model.energy import TERMS
+from ..model.params import Params
+from ..solve.api import solve_xec
+from ..solve.meniscus_model import MeniscusModel
 
 
 @dataclass(frozen=True)
 class ReferenceSolution:
-    """Continuum XEC equilibrium (dimensionless units, see :mod:`xec_nlp.params`)."""
+    """Continuum XEC equilibrium (dimensionless units, see :mod:`xec_nlp.model.params`)."""
 
     params: Params
     energy: float
@@ -119,7 +121,7 @@ def solve_reference(k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, st
     k, w, s, b : float
         Parameters as in :func:`xec_nlp.solve_xec` (``b`` finite).
     s_gel, w_gel, s_gf : float, optional
-        Split gel / fluid surfaces (see :class:`~xec_nlp.params.Params`): the
+        Split gel / fluid surfaces (see :class:`~xec_nlp.model.params.Params`): the
         meniscus then leaves the cap at ``theta_gel`` instead of tangentially.
     start : Solution, optional
         An XEC solution to start from; default: ``solve_xec(..., n=64)`` (for a
@@ -135,13 +137,11 @@ def solve_reference(k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, st
     if params.incompressible:
         raise ValueError("the reference method needs a finite b (b = inf has no foot)")
     if start is None and params.split:
-        from .meniscus_model import MeniscusModel
         start = MeniscusModel(n=50, split=True).solve(k, w, s, params.b, s_gel=params.s_gel,
                                                       w_gel=params.w_gel, s_gf=params.s_gf)
         if start.foot_volume == 0:
             raise ValueError("no foot at these parameters (the dry cap wins): nothing to shoot")
     elif start is None:
-        from .solver import solve_xec
         start = solve_xec(k, w, s, params.b, n=64)
     guess = np.asarray(_meniscus_guess(start), dtype=float)
     par = [params.k, params.w, params.s, params.b, params.young_angle, params.s_gel,

@@ -1,8 +1,8 @@
-"""Energy terms as parts a problem assembles.  Room: *problem* (the energy side; CasADi expressions, never a solver).
+"""Energy terms as parts a problem assembles.  Room: *model* (the energy side; CasADi expressions, never a solver).
 
 A :class:`Term` declares the parameters it reads (names in ``p``: ``k, w, s,
 b``), the geometric quantities it needs from a transcription and its
-expression; :mod:`xec_nlp.problems` sums the terms of a model over whatever
+expression; :mod:`xec_nlp.transcribe.profile` sums the terms of a model over whatever
 transcription it builds.  The quantities a transcription provides:
 
 ==============  ===============================================================
@@ -17,7 +17,7 @@ transcription it builds.  The quantities a transcription provides:
 ==============  ===============================================================
 
 The default model is :data:`DEFAULT_TERMS` (the paper's four terms, the
-expressions of :mod:`xec_nlp.energy`).  A different elastic law is
+expressions of :mod:`xec_nlp.model.energy`).  A different elastic law is
 :func:`elastic_law` (a CasADi expression in ``a, h, R, k``); any other term is
 a :class:`Term` passed to ``XECModel(terms=...)`` / ``TEAModel(terms=...)``,
 with no edit of the solver.  A term's constants are part of the model's
@@ -131,7 +131,7 @@ ELASTIC_LAWS = {"hertz": HERTZ, "sneddon": SNEDDON}
 
 def elastic_law(law) -> Term:
     """The elastic term for ``law``: ``"hertz"`` (``k/15 a^5``, the paper's),
-    ``"sneddon"`` (the exact sphere, :func:`xec_nlp.energy.sneddon`), a
+    ``"sneddon"`` (the exact sphere, :func:`xec_nlp.model.energy.sneddon`), a
     :class:`Term`, or a callable ``law(a, h, R, k) -> casadi expression``
     [gamma R0^2]."""
     if law is None:
@@ -152,7 +152,7 @@ def model_terms(terms=None, elastic=None) -> tuple:
     elastic term replaced by ``elastic_law(elastic)`` when ``elastic`` is given."""
     terms = tuple(DEFAULT_TERMS if terms is None else terms)
     if not terms or not all(isinstance(t, Term) for t in terms):
-        raise ValueError("terms must be a non-empty sequence of xec_nlp.terms.Term")
+        raise ValueError("terms must be a non-empty sequence of xec_nlp.model.terms.Term")
     names = [t.name for t in terms]
     if len(set(names)) != len(names):
         raise ValueError(f"terms have repeated names: {names}")

@@ -1,9 +1,9 @@
 """The four energy terms of the XEC model, as functions of geometry.
 
-Room: *energy*.  Each term is a plain expression (NumPy or CasADi) in units of
+Room: *model* (energy).  Each term is a plain expression (NumPy or CasADi) in units of
 ``gamma R0^2`` (with ``s = 1``); none of them knows how the geometry is
 discretised or solved.  A new physical term (say a large-deformation elastic
-energy) is one more function here and one :class:`xec_nlp.terms.Term`.
+energy) is one more function here and one :class:`xec_nlp.model.terms.Term`.
 
 =============  ==========================================  ==================
 term           expression                                  paper
@@ -86,7 +86,7 @@ def sneddon(k, a):
     ``= k a^5 / 15 (1 + 16 a^2 / 21 + O(a^4))`` (1 % above Hertz at a = 0.11,
     10 % at a = 0.34).  Defined for ``0 <= a < 1`` only: it diverges (as
     ``ln^2``) when the contact radius reaches the sphere's radius, so a model
-    using it bounds ``a < 1`` (:attr:`xec_nlp.terms.SNEDDON` declares it).  A
+    using it bounds ``a < 1`` (:attr:`xec_nlp.model.terms.SNEDDON` declares it).  A
     half-space solution, it says nothing reliable once ``a`` nears R0 either;
     it is a test of how much the paraboloid approximation matters, not a
     finite-strain law.  CasADi expression (SX or MX) in ``k`` and ``a``.

@@ -1,10 +1,10 @@
-"""The TEA and XEC models: build once, solve many times.
+"""The XEC model on the full profile: build once, solve many times.
 
 Room: *solver*.  A model compiles its NLP and ``nlpsol`` once (lazily, on first
 use) and re-solves it with new parameter values passed as ``p``; only a change
 of structure (mesh size, grading, options, terms) builds anew.  IPOPT's options
-and the compiled ``nlpsol`` live in :mod:`xec_nlp.ipopt`, the closed-form TEA in
-:mod:`xec_nlp.tea`, the Solution of a run in :mod:`xec_nlp.outcome`.  The default XEC start is *mesh sequencing*: the TEA cap
+and the compiled ``nlpsol`` live in :mod:`~xec_nlp.solve.ipopt`, the TEA model in
+:mod:`~xec_nlp.solve.tea_model`, the Solution of a run in :mod:`~xec_nlp.solve.outcome`.  The default XEC start is *mesh sequencing*: the TEA cap
 (closed form), then XEC cold on a coarse mesh from it, then meshes 4x finer in
 turn, each warm-started from the interpolated last.  A cold start of a fine mesh
 from the cap spends its first iterations with hundreds of nearly active
@@ -16,71 +16,19 @@ cheap.
 from __future__ import annotations
 
 import functools
-import math
-import threading
 import time
 
-from . import kernels, problems, starts, tea
-from .ipopt import COLD_OPTIONS, STEP_OPTIONS, SUCCESS_STATUSES, WARM_OPTIONS, CompiledNLP  # noqa: F401 (re-exported)
+from ..model.params import Params
+from ..model.solution import Solution
+from ..model.terms import model_terms
+from ..transcribe import kernels, starts
+from ..transcribe.nlp import MIN_SEGMENTS, NLP
+from ..transcribe.profile import mesh_fractions, xec_layout, xec_problem
+from .ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, CompiledNLP
 from .ipopt import merged_options as _ipopt_options, one_solve_at_a_time
 from .outcome import fold_text, folded
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
-from .params import Params
-from .solution import Solution
-from .terms import HERTZ, is_default, model_terms
-
-
-_tea_energy_on_manifold = tea.energy_on_manifold
-
-class TEAModel:
-    """The TEA model (spherical cap of fixed volume).
-
-    Parameters
-    ----------
-    n_profile : int
-        Points (minus one) of the cap outline reported in ``Solution.profile``.
-    method : {"manifold", "ipopt"}
-        ``"manifold"`` (default): the closed-form root of :mod:`xec_nlp.tea`
-        (microseconds); ``"ipopt"``: the three-variable NLP.  A solve with
-        ``fix`` (a constrained landscape query) or with terms other than the
-        paper's always takes the NLP.
-    terms, elastic
-        Energy terms and elastic law, see :func:`xec_nlp.terms.model_terms`
-        (default: the paper's four terms, Hertz).
-    **options
-        IPOPT options overriding :data:`COLD_OPTIONS`.
-    """
-
-    def __init__(self, n_profile: int = 200, method: str = "manifold", *, terms=None,
-                 elastic=None, **options):
-        self.n = _whole("n_profile", n_profile, 1)
-        if method not in ("manifold", "ipopt"):
-            raise ValueError(f"method = {method!r} must be 'manifold' or 'ipopt'")
-        self.terms = model_terms(terms, elastic)
-        self.method = method if is_default(self.terms) else "ipopt"
-        self.options = options
-
-    @functools.cached_property
-    def compiled(self) -> CompiledNLP:
-        return CompiledNLP(problems.tea_problem(self.n, self.terms),
-                           _ipopt_options(COLD_OPTIONS, self.options), "tea")
-
-    @one_solve_at_a_time
-    def solve(self, k, w, s=1.0, *, raise_on_failure=True, fix=None) -> Solution:
-        """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`.
-
-        ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed.
-        """
-        params = Params(k=k, w=w, s=s, b=math.inf)
-        if fix is None and self.method == "manifold":
-            return tea.solve_manifold(params, self.n, time.perf_counter(), time.perf_counter)
-        compiled = self.compiled  # build (once) outside the timed region
-        t0 = time.perf_counter()
-        x0 = tea.nlp_start(compiled.nlp, _param_vector(compiled.nlp, params))
-        res = compiled.run(x0, _param_vector(compiled.nlp, params), fixed=fix)
-        sol = _solution("tea", params, compiled, res, self.n, time.perf_counter() - t0,
-                        res["iterations"])
-        return _finish(sol, raise_on_failure)
+from .tea_model import TEAModel
 
 
 class XECModel:
@@ -94,16 +42,16 @@ class XECModel:
     n : int
         Number of profile segments (>= 8).
     grading : float
-        Mesh grading, see :func:`xec_nlp.problems.mesh_fractions` (0: uniform).
+        Mesh grading, see :func:`~xec_nlp.transcribe.profile.mesh_fractions` (0: uniform).
     coarse_n : int
         Mesh of the cold first stage (see module docs).
     terms, elastic
-        Energy terms and elastic law, see :func:`xec_nlp.terms.model_terms`
+        Energy terms and elastic law, see :func:`xec_nlp.model.terms.model_terms`
         (default: the paper's four terms, Hertz).  They are structure: another
         choice is another model.
     hessian : {"auto", "compiled", "sx"}
         Where the Lagrangian Hessian's profile part comes from: the compiled
-        segment kernels (:mod:`xec_nlp.kernels`; needs a C compiler, once per
+        segment kernels (:mod:`xec_nlp.transcribe.kernels`; needs a C compiler, once per
         machine), the whole-profile SX graph, or the first available ("auto";
         the environment variable ``XEC_NLP_HESSIAN`` overrides it).  Same
         answers to rounding; the path taken is :attr:`hessian_path`.
@@ -115,8 +63,8 @@ class XECModel:
     """
 
     #: Fraction of the secant step a continuation's predictor takes with this
-    #: model (:func:`xec_nlp.continuation.continuation`), chosen by measurement
-    #: (``scripts/predictor.py``: 40-point k-sweeps, w = 0.5-1.95, b/k = 3 and
+    #: model (:func:`xec_nlp.analyse.continuation.continuation`), chosen by measurement
+    #: (``scripts/bench/predictor.py``: 40-point k-sweeps, w = 0.5-1.95, b/k = 3 and
     #: 100).  The full secant start lies 10x closer to the next solution than
     #: the last one, yet IPOPT cuts its first steps (the dual step of the first
     #: iteration to < 1 %, the primal steps of the next three to 1-20 %); from
@@ -127,9 +75,9 @@ class XECModel:
     def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32,
                  hessian: str = "auto", *, terms=None, elastic=None, step_options=None,
                  **options):
-        problems.mesh_fractions(n, grading)  # validates n and grading early
-        if int(coarse_n) < problems.MIN_SEGMENTS:
-            raise ValueError(f"coarse_n = {coarse_n} must be >= {problems.MIN_SEGMENTS}")
+        mesh_fractions(n, grading)  # validates n and grading early
+        if int(coarse_n) < MIN_SEGMENTS:
+            raise ValueError(f"coarse_n = {coarse_n} must be >= {MIN_SEGMENTS}")
         kernels.hessian_mode(hessian)        # validates it early
         self.hessian = hessian
         self.n = int(n)
@@ -142,7 +90,7 @@ class XECModel:
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
-        nlp = problems.xec_problem(self.n, self.grading, self.terms)
+        nlp = xec_problem(self.n, self.grading, self.terms)
         return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
                            "xec_warm", self.hessian)
 
@@ -156,7 +104,7 @@ class XECModel:
 
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
-        nlp = problems.xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0,
+        nlp = xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0,
                                    self.terms)
         return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold", self.hessian)
 
@@ -170,7 +118,7 @@ class XECModel:
             sizes.append(n)
             n *= 4
         opts = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
-        return [CompiledNLP(problems.xec_problem(m, self.grading, self.terms), opts, f"xec_level_{m}",
+        return [CompiledNLP(xec_problem(m, self.grading, self.terms), opts, f"xec_level_{m}",
                             self.hessian)
                 for m in sizes]
 
@@ -186,7 +134,7 @@ class XECModel:
         return self._warm.hessian_path
 
     @property
-    def nlp(self) -> problems.NLP:
+    def nlp(self) -> NLP:
         """The fine-mesh NLP (built on first access)."""
         return self._warm.nlp
 
@@ -249,7 +197,7 @@ class XECModel:
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
         if self._is_step(ws):
             return self._step.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
-        src = problems.xec_layout(ws.n, ws.grading)
+        src = xec_layout(ws.n, ws.grading)
         x0, lam_g0 = starts.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
         return self._warm.run(x0, p, lam_g0, fixed=fix)
 
@@ -283,118 +231,3 @@ class XECModel:
         sol.model, sol.params, sol.wall_time = "xec", params, time.perf_counter() - t0
         return sol
 
-
-def _whole(name, value, minimum):
-    """A whole number >= minimum, or a ValueError naming it (10.5 is not 10)."""
-    try:
-        ok = int(value) == value and value >= minimum
-    except (TypeError, ValueError, OverflowError):
-        ok = False
-    if not ok:
-        raise ValueError(f"{name} = {value!r} must be a whole number >= {minimum}")
-    return int(value)
-
-
-# Cached per thread too: CasADi's solver objects must not run in two threads
-# at once (a Dask worker runs tasks on several threads of one process).
-@functools.lru_cache(maxsize=16)
-def _cached_xec(n, grading, options_items, thread):
-    return XECModel(n=n, grading=grading, **dict(options_items))
-
-
-@functools.lru_cache(maxsize=8)
-def _cached_tea(n_profile, elastic, thread):
-    return TEAModel(n_profile, elastic=elastic)
-
-
-def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
-    """The XEC model :func:`solve_xec` uses for this mesh and these options
-    (built once per thread and reused)."""
-    return _cached_xec(_whole("n", n, problems.MIN_SEGMENTS), float(grading),
-                       tuple(sorted(options.items())), threading.get_ident())
-
-
-def cached_tea_model(n_profile=200, elastic=None) -> "TEAModel":
-    """The TEA model :func:`solve_tea` uses (built once per thread and reused)."""
-    return _cached_tea(_whole("n_profile", n_profile, 2), _law(elastic), threading.get_ident())
-
-
-def _law(elastic):
-    """``None`` for the paper's Hertz law (one cache entry for both spellings)."""
-    if elastic is None or elastic is HERTZ or (isinstance(elastic, str) and elastic == "hertz"):
-        return None
-    return elastic
-
-
-def solve_tea(k, w, s=1.0, *, n_profile=200, elastic="hertz", raise_on_failure=True) -> Solution:
-    """Equilibrium of the TEA model (no foot) at rigidity ``k``, adhesion ``w``,
-    surface tension ``s`` (dimensionless, see :mod:`xec_nlp.params`); ``elastic``
-    as in :func:`solve_xec`."""
-    return cached_tea_model(n_profile, elastic).solve(k, w, s, raise_on_failure=raise_on_failure)
-
-
-def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, method="profile",
-              s_gel=None, w_gel=None, s_gf=0.0, elastic="hertz", raise_on_failure=True,
-              **options) -> Solution:
-    """Equilibrium of the XEC model.
-
-    Parameters
-    ----------
-    k, w, s : float
-        Rigidity, adhesion and surface tension (dimensionless).
-    b : float or None
-        Bulk modulus; ``None`` means ``3 k`` and ``inf`` an incompressible
-        network (no foot: the TEA answer).
-    n : int
-        Profile segments.
-    warm_start : Solution, optional
-        A previous XEC solution (any mesh) to start from, primal and dual.
-    grading : float
-        Mesh grading (0: uniform; profile method only).
-    method : {"profile", "meniscus"}
-        ``"profile"``: the whole free surface meshed (:func:`problems.xec_problem`);
-        ``"meniscus"``: only the foot meshed, the detach point a variable
-        (:mod:`xec_nlp.meniscus`; ``n`` is then the meniscus's segments, and far
-        fewer reach a given accuracy, see the README).
-    s_gel, w_gel, s_gf : float, optional
-        Gel surface tension, gel adhesion and gel-fluid tension (default ``s``,
-        ``w``, 0: the paper's model).  Other values need the meniscus method,
-        which is then used whatever ``method`` says; the dry cap competes (see
-        :meth:`xec_nlp.meniscus_model.MeniscusModel.solve`).
-    elastic : str or callable
-        Elastic law, see :func:`xec_nlp.terms.elastic_law`: ``"hertz"`` (the
-        paper's ``k a^5 / 15``) or ``"sneddon"`` (the exact sphere, for large
-        contact radii; bounds ``a < 1``).
-    raise_on_failure : bool
-        Raise :class:`SolverError` when IPOPT fails (default), else return the
-        last iterate with ``success=False``.
-    **options
-        IPOPT options (for example ``tol=1e-8``).  Models are cached per
-        ``(n, grading, method, options)``, so repeated calls do not rebuild.
-    """
-    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
-    if _law(elastic) is not None:
-        options = {**options, "elastic": elastic}   # part of the cached model's key
-    if params.split:
-        if method not in ("profile", "meniscus"):
-            raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
-        if params.incompressible:
-            raise ValueError("split gel / fluid surfaces with b = inf: there is no fluid foot; "
-                             "the answer is solve_tea(k, w_gel, s_gel)")
-        from .meniscus_model import cached_meniscus_model
-        model = cached_meniscus_model(n, split=True, **options)
-        return model.solve(k, w, s, b, s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
-                           warm_start=warm_start, raise_on_failure=raise_on_failure)
-    if method == "meniscus":
-        from .meniscus_model import cached_meniscus_model
-        if grading:
-            raise ValueError("grading applies to the profile method only")
-        if params.incompressible:    # no foot: nothing to mesh, the TEA answer
-            return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
-                                                             raise_on_failure=raise_on_failure)
-        model = cached_meniscus_model(n, **options)
-    elif method == "profile":
-        model = cached_xec_model(n, grading, **options)
-    else:
-        raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
-    return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)

@@ -1,7 +1,7 @@
 """The meniscus-only XEC method as a model: build once, solve many times.
 
 Room: *solver*.  :class:`MeniscusModel` solves the transcription of
-:mod:`xec_nlp.meniscus` (only the foot meshed, the detach point a variable).
+:mod:`xec_nlp.transcribe.meniscus` (only the foot meshed, the detach point a variable).
 A cold solve starts from a coarse full-profile solution (:class:`XECModel`,
 mesh sequencing as usual), which locates the detach point; a 12-segment
 meniscus is laid over that part of the profile and solved, then meshes 4x
@@ -14,18 +14,19 @@ from __future__ import annotations
 
 import functools
 import math
-import threading
 import time
 
 import numpy as np
 
-from . import meniscus
+from ..model.geometry import vertex_curvatures
+from ..model.params import Params
+from ..model.solution import Solution
+from ..model.terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
+from ..transcribe import meniscus
 from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options, one_solve_at_a_time
-from .params import Params
-from .solution import Solution
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
-from .solver import XECModel, solve_tea
-from .terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
+from .tea_model import TEAModel
+from .xec_model import XECModel
 
 
 #: cap contact radius [R0] below which a split-surface solution counts as lifted off
@@ -58,7 +59,7 @@ class MeniscusModel:
     start_n : int
         Segments of the full-profile solve that gives a cold start its detach point.
     terms, elastic
-        Energy terms, see :func:`xec_nlp.terms.model_terms`.
+        Energy terms, see :func:`xec_nlp.model.terms.model_terms`.
     **options
         IPOPT options.
     """
@@ -120,6 +121,12 @@ class MeniscusModel:
     def nlp(self):
         return self._cold.nlp
 
+    @functools.cached_property
+    def _dry(self) -> TEAModel:
+        """The dry cap's model (no foot: TEA with this model's elastic law)."""
+        law = next((t for t in self.terms if t.name == "hertz"), None)
+        return TEAModel(self.n, elastic=law)
+
     def _cold_path(self, params, p):
         """Full profile -> coarse meniscus (cold) -> finer meshes (warm) -> ``n``; the
         fine mesh cold from the full profile if a stage fails."""
@@ -154,7 +161,7 @@ class MeniscusModel:
         start, which finds the detach point on a full profile, does not.  On the
         paper's sweep (w = 1.95, n = 50) half the warm steps below k = 0.7 land there,
         with multipliers 1.3-2.6e-3 and energies 1.5-2.4e-7 *below* the continuum
-        reference (:func:`xec_nlp.reference.solve_reference`), where the cold path
+        reference (:func:`xec_nlp.analyse.reference.solve_reference`), where the cold path
         gives +1.5e-9: an artefact of the mesh either way, and those steps cost a
         cold solve."""
         lam = res["lam_g"][self.nlp.g_blocks["arcs"]]
@@ -165,7 +172,7 @@ class MeniscusModel:
               warm_start: Solution | None = None, raise_on_failure: bool = True) -> Solution:
         """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists).
 
-        ``s_gel, w_gel, s_gf`` (see :class:`~xec_nlp.params.Params`) need a model
+        ``s_gel, w_gel, s_gf`` (see :class:`~xec_nlp.model.params.Params`) need a model
         built with ``split=True``.  With them the dry cap (no foot: the TEA model at
         ``w_gel, s_gel``) competes: the lower of the two is returned and the other
         named in ``notes``.
@@ -211,8 +218,7 @@ class MeniscusModel:
 
     def _against_dry_cap(self, sol, params):
         """The dry cap (no foot) is the TEA model with the gel's tensions."""
-        law = next((t for t in self.terms if t.name == "hertz"), None)
-        dry = solve_tea(params.k, params.w_gel, params.s_gel, n_profile=self.n, elastic=law)
+        dry = self._dry.solve(params.k, params.w_gel, params.s_gel)
         # a foot can grow from the dry cap's edge only if theta + theta_gel is below the
         # cap's own contact angle; otherwise the dry cap is a local minimum too
         dry_stable = params.young_angle + params.gel_angle >= dry.contact_angle_macro
@@ -236,7 +242,6 @@ class MeniscusModel:
 def _gel_angle(meniscus_profile, h, R, phi):
     """Angle between the meniscus arriving at the detach point and the cap's surface
     there (the last segment's chord turned by half its arc's turning)."""
-    from .geometry import vertex_curvatures
     prof = np.asarray(meniscus_profile)
     (r1, z1), (r2, z2) = prof[-2], prof[-1]
     kappa = float(vertex_curvatures(prof[-3:, 0], prof[-3:, 1], end="free")[-1])
@@ -246,14 +251,3 @@ def _gel_angle(meniscus_profile, h, R, phi):
     sphere = math.atan2(math.sin(phi), -math.cos(phi))   # towards the top, along the cap
     diff = (arriving - sphere + math.pi) % (2 * math.pi) - math.pi
     return abs(diff)
-
-
-@functools.lru_cache(maxsize=8)
-def _cached(n, options_items, thread):
-    return MeniscusModel(n=n, **dict(options_items))
-
-
-def cached_meniscus_model(n=100, **options) -> MeniscusModel:
-    """The meniscus model ``solve_xec(method="meniscus")`` uses (one per thread, as
-    :func:`xec_nlp.solver.cached_xec_model`)."""
-    return _cached(int(n), tuple(sorted(options.items())), threading.get_ident())

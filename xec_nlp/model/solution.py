@@ -1,6 +1,6 @@
 """The result of one solve, and the error raised when a solve fails.
 
-Room: *results*.  A :class:`Solution` is plain data (floats and NumPy arrays)
+Room: *model* (results).  A :class:`Solution` is plain data (floats and NumPy arrays)
 with scipy-like aliases (``x``, ``fun``, ``success``, ``status``,
 ``message``, ``nit``); it can be turned into a table row or into physical
 units.  Nothing here builds or runs a solver.
@@ -70,7 +70,7 @@ class Solution:
     success, status, iterations, wall_time
         Solver outcome: IPOPT's return status, its iteration count (all
         stages of the solve) and the wall time [s] of the whole solve.  A TEA
-        solve on the volume manifold (:mod:`xec_nlp.tea`, the default) reports
+        solve on the volume manifold (:mod:`xec_nlp.solve.manifold`, the default) reports
         ``"Solve_Succeeded"`` and its Newton iterations.
     x, lam_g, lam_x : numpy.ndarray
         Primal vector and multipliers, reused as a warm start.
@@ -98,13 +98,13 @@ class Solution:
     lam_g: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     grading: float = 0.0
-    #: solved with energy terms other than the paper's (:mod:`xec_nlp.terms`);
+    #: solved with energy terms other than the paper's (:mod:`xec_nlp.model.terms`);
     #: landscape queries then need the model (``model=``)
     custom_terms: bool = False
-    #: elastic law of the model (``"hertz"``: the paper's; see :mod:`xec_nlp.terms`)
+    #: elastic law of the model (``"hertz"``: the paper's; see :mod:`xec_nlp.model.terms`)
     elastic: str = "hertz"
     #: the transcription that solved it: ``"profile"`` (the whole free surface
-    #: meshed) or ``"meniscus"`` (:mod:`xec_nlp.meniscus`, only the foot meshed)
+    #: meshed) or ``"meniscus"`` (:mod:`xec_nlp.transcribe.meniscus`, only the foot meshed)
     method: str = "profile"
     #: polar angle [rad] from the top of the cap's sphere where the meniscus leaves
     #: it (meniscus method only; NaN otherwise)

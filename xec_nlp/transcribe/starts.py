@@ -1,7 +1,7 @@
 """Starting points of the XEC NLP and solutions moved between meshes.
 
-Room: *method* (mesh sequencing).  Reads a :class:`~xec_nlp.problems.Layout`
-only: no symbols, no IPOPT.  The cold path of :class:`~xec_nlp.solver.XECModel`
+Room: *transcription* (starts and mesh sequencing).  Reads a :class:`~xec_nlp.transcribe.nlp.Layout`
+only: no symbols, no IPOPT.  The cold path of :class:`~xec_nlp.solve.xec_model.XECModel`
 starts from :func:`xec_guess_from_cap` (the TEA cap laid out on a mesh) and
 climbs to finer meshes with :func:`xec_transfer`.
 """
@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from . import geometry
-from .problems import Layout
+from ..model import geometry
+from .nlp import Layout
 
 
 def pack_xec(layout: Layout, rho, z, h, R, a, dV) -> np.ndarray:

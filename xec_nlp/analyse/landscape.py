@@ -1,6 +1,6 @@
 """Energy landscape at an equilibrium: reduced Hessian, parametric
 sensitivities (implicit function theorem) and KKT residuals.  Constrained
-energy profiles and eps-bands are in :mod:`xec_nlp.bands`.
+energy profiles and eps-bands are in :mod:`xec_nlp.analyse.bands`.
 
 Room: *analysis*.  The derivative functions of an NLP (Hessian of the
 Lagrangian, constraint Jacobian, their derivatives in ``p``) are built on the
@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .solution import Solution
-from .outcome import param_vector as _param_vector
-from .solver import TEAModel, cached_tea_model, cached_xec_model
+from ..model.solution import Solution
+from ..solve.api import cached_tea_model, cached_xec_model
+from ..solve.outcome import param_vector as _param_vector
+from ..solve.tea_model import TEAModel
 
 PARAMETERS = ("k", "w", "s", "b")
 OUTPUTS = ("h", "R", "contact_radius", "foot_volume", "energy")

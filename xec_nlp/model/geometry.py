@@ -1,6 +1,6 @@
 """Geometry of a spherical cap and of an axisymmetric polyline profile.
 
-Room: *geometry*.  Every function here is plain arithmetic, so it accepts
+Room: *model* (geometry).  Every function here is plain arithmetic, so it accepts
 NumPy arrays and CasADi expressions alike (no IPOPT, no energies).
 
 All lengths are in units of the undeformed sphere radius ``R0``.  A profile is

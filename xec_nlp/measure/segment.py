@@ -1,0 +1,160 @@
+"""The pixel work of a side view: grey levels, the dark object, its sub-pixel outline.
+
+Room: *measurement* (images).  The only module that imports scikit-image (the
+optional extra ``[image]``).  Grey levels scaled by their 99.5 percentile;
+contrast detected from the top rows (air) unless ``inverted`` is given; uneven
+illumination divided out by a quadratic surface fitted to the air; the dark
+phase thresholded half-way between air and object, holes filled (the bright
+lensing spot inside a sphere), specks removed, a pipette or needle that reaches
+down from the top border cut off where it widens into the object; the largest
+dark component kept; its outline traced at sub-pixel precision by
+``skimage.measure.find_contours`` on the lightly smoothed grey image, at the
+level half-way between the air and the *sphere's* grey (its upper part).  What
+the outline means (glass, orientation, contact angles) is for
+:mod:`~xec_nlp.measure.image`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SMOOTH_PX = 1.0
+
+
+def available() -> bool:
+    """Whether scikit-image (the ``[image]`` extra) can be imported."""
+    try:
+        _skimage()
+    except ImportError:
+        return False
+    return True
+
+
+def _skimage():
+    try:
+        import skimage.color
+        import skimage.filters
+        import skimage.io
+        import skimage.measure
+        import skimage.morphology
+    except ImportError as err:
+        raise ImportError("image input needs scikit-image: pip install 'xec_nlp[image]'") from err
+    return skimage
+
+
+def load_image(image) -> np.ndarray:
+    """A 2-D float array in [0, 1] (scaled by the 99.5 percentile) from an
+    array or a file (grey or colour, 8 or 16 bit)."""
+    ski = _skimage()
+    if isinstance(image, (str, bytes)) or hasattr(image, "__fspath__"):
+        import os
+        if not os.path.exists(image):
+            raise FileNotFoundError(f"image file {image} does not exist")
+        arr = ski.io.imread(image)
+    else:
+        arr = np.asarray(image)
+    if arr.ndim == 3 and arr.shape[-1] in (3, 4):
+        arr = ski.color.rgb2gray(arr[..., :3].astype(float) / (np.iinfo(arr.dtype).max
+                                                               if arr.dtype.kind in "ui" else 1.0))
+    elif arr.ndim != 2:
+        raise ValueError(f"image must be 2-D (grey) or colour (rows, cols, 3|4), got shape {arr.shape}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("image contains NaN or infinite values")
+    if min(arr.shape) < 16:
+        raise ValueError(f"image of {arr.shape} pixels is too small")
+    lo, hi = np.percentile(arr, [0.5, 99.5])
+    if hi <= lo or hi <= 0:
+        raise ValueError("image has no contrast (all pixels alike)")
+    # scaled, not stretched: illumination multiplies the grey levels, so only
+    # with zero kept at zero does dividing by the air's background make the
+    # object's grey uniform across the image (a stretch would leave the glass,
+    # lit differently from the sphere's top, at another grey)
+    return np.clip(arr / hi, 0.0, 1.0)
+
+
+
+def _background(img, air, degree=2, samples=20000, rng=0):
+    """Quadratic illumination surface fitted to the air pixels."""
+    rows, cols = np.nonzero(air)
+    if rows.size < 50:
+        return np.ones_like(img)
+    pick = np.random.default_rng(rng).choice(rows.size, size=min(samples, rows.size), replace=False)
+    r, c = rows[pick] / img.shape[0], cols[pick] / img.shape[1]
+    terms = [r**i * c**j for i in range(degree + 1) for j in range(degree + 1 - i)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(terms), img[rows[pick], cols[pick]], rcond=None)
+    R, C = np.mgrid[0:img.shape[0], 0:img.shape[1]]
+    R, C = R / img.shape[0], C / img.shape[1]
+    surf = sum(k * R**i * C**j for k, (i, j) in zip(
+        coef, [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]))
+    return np.maximum(surf, 0.05 * max(float(np.median(img[air])), 1e-3))
+
+
+def _cut_needle(mask):
+    """Remove a dark object reaching down from the top border, down to where it widens."""
+    top = np.flatnonzero(mask[0])
+    if top.size == 0:
+        return mask, False
+    c0, c1 = top.min(), top.max()
+    width = c1 - c0 + 1
+    if width > 0.3 * mask.shape[1]:
+        return mask, False          # not a needle: the object fills the top
+    band = slice(max(c0 - width, 0), min(c1 + width + 1, mask.shape[1]))
+    out = mask.copy()
+    for r in range(mask.shape[0]):
+        row = mask[r, band]
+        if row.sum() > 1.6 * width or row.sum() == 0:
+            break
+        out[r, band] = False
+    return out, True
+
+
+def segment(img, inverted):
+    """The smoothed, illumination-corrected grey image ``g``, the object mask, the outline
+    level, whether the image was inverted, whether a needle was cut off, and the air's
+    and the object's grey (``img``: :func:`load_image`'s output; ``inverted``: None detects it)."""
+    ski = _skimage()
+    from scipy import ndimage
+    g = ski.filters.gaussian(img, SMOOTH_PX)
+    if inverted is None:
+        top = np.median(g[: max(2, g.shape[0] // 20)])
+        inverted = bool(top < 0.5)
+    if inverted:
+        g = 1.0 - g
+    air = g > ski.filters.threshold_otsu(g)
+    g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
+    air_level = float(np.median(g[air]))
+    dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
+    mask = g < 0.5 * (air_level + dark_level)
+    mask, needle = _cut_needle(mask)
+    mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
+    labels = ski.measure.label(mask)
+    if labels.max() == 0:
+        raise ValueError("no dark object in the image (is it brightfield? pass inverted=True otherwise)")
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
+    # the sphere's own grey: the top quarter of the object, far from the glass
+    rows = np.flatnonzero(obj.any(axis=1))
+    top = obj & (np.arange(obj.shape[0])[:, None] <= rows[0] + 0.25 * (rows[-1] - rows[0]))
+    body = ndimage.binary_erosion(top, iterations=2)
+    if body.sum() > 20:
+        dark_level = float(np.median(g[body]))
+    level = 0.5 * (air_level + dark_level)
+    return g, obj, level, inverted, needle, air_level, dark_level
+
+
+def contour_points(g, obj, level):
+    """Sub-pixel outline of ``obj`` at ``level`` on the grey image ``g``, as (row, col)."""
+    ski = _skimage()
+    from scipy import ndimage
+    near = ndimage.binary_dilation(obj, iterations=3)
+    inner = ndimage.binary_erosion(obj, iterations=3)
+    comp = np.where(near, g, max(1.0, level * 2))            # other objects -> air
+    comp = np.where(inner, level * 0.5, comp)               # texture, bright spots inside -> object
+    contours = ski.measure.find_contours(comp, level)
+    pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
+    rows, cols = g.shape
+    inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
+    return pts[inside]
+

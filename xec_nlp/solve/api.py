@@ -1,0 +1,136 @@
+"""The function API of the solvers: ``solve_xec``, ``solve_tea`` and the models they reuse.
+
+Room: *solver* (the front door).  Each function builds its model once per
+thread and mesh (:func:`cached_xec_model`, :func:`cached_tea_model`,
+:func:`cached_meniscus_model`) and solves on it; :func:`solve_xec` picks the
+transcription (the full profile, or the meniscus for split gel / fluid surfaces).
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+
+from ..model.params import Params, whole_number
+from ..model.solution import Solution
+from ..model.terms import HERTZ
+from ..transcribe.nlp import MIN_SEGMENTS
+from .meniscus_model import MeniscusModel
+from .tea_model import TEAModel
+from .xec_model import XECModel
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_meniscus(n, options_items, thread):
+    return MeniscusModel(n=n, **dict(options_items))
+
+
+def cached_meniscus_model(n=100, **options) -> MeniscusModel:
+    """The meniscus model ``solve_xec(method="meniscus")`` uses (one per thread, as
+    :func:`cached_xec_model`)."""
+    return _cached_meniscus(int(n), tuple(sorted(options.items())), threading.get_ident())
+
+
+# Cached per thread too: CasADi's solver objects must not run in two threads
+# at once (a Dask worker runs tasks on several threads of one process).
+@functools.lru_cache(maxsize=16)
+def _cached_xec(n, grading, options_items, thread):
+    return XECModel(n=n, grading=grading, **dict(options_items))
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_tea(n_profile, elastic, thread):
+    return TEAModel(n_profile, elastic=elastic)
+
+
+def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
+    """The XEC model :func:`solve_xec` uses for this mesh and these options
+    (built once per thread and reused)."""
+    return _cached_xec(whole_number("n", n, MIN_SEGMENTS), float(grading),
+                       tuple(sorted(options.items())), threading.get_ident())
+
+
+def cached_tea_model(n_profile=200, elastic=None) -> "TEAModel":
+    """The TEA model :func:`solve_tea` uses (built once per thread and reused)."""
+    return _cached_tea(whole_number("n_profile", n_profile, 2), _law(elastic), threading.get_ident())
+
+
+def _law(elastic):
+    """``None`` for the paper's Hertz law (one cache entry for both spellings)."""
+    if elastic is None or elastic is HERTZ or (isinstance(elastic, str) and elastic == "hertz"):
+        return None
+    return elastic
+
+
+
+def solve_tea(k, w, s=1.0, *, n_profile=200, elastic="hertz", raise_on_failure=True) -> Solution:
+    """Equilibrium of the TEA model (no foot) at rigidity ``k``, adhesion ``w``,
+    surface tension ``s`` (dimensionless, see :mod:`xec_nlp.model.params`); ``elastic``
+    as in :func:`solve_xec`."""
+    return cached_tea_model(n_profile, elastic).solve(k, w, s, raise_on_failure=raise_on_failure)
+
+
+def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, method="profile",
+              s_gel=None, w_gel=None, s_gf=0.0, elastic="hertz", raise_on_failure=True,
+              **options) -> Solution:
+    """Equilibrium of the XEC model.
+
+    Parameters
+    ----------
+    k, w, s : float
+        Rigidity, adhesion and surface tension (dimensionless).
+    b : float or None
+        Bulk modulus; ``None`` means ``3 k`` and ``inf`` an incompressible
+        network (no foot: the TEA answer).
+    n : int
+        Profile segments.
+    warm_start : Solution, optional
+        A previous XEC solution (any mesh) to start from, primal and dual.
+    grading : float
+        Mesh grading (0: uniform; profile method only).
+    method : {"profile", "meniscus"}
+        ``"profile"``: the whole free surface meshed (:func:`~xec_nlp.transcribe.profile.xec_problem`);
+        ``"meniscus"``: only the foot meshed, the detach point a variable
+        (:mod:`xec_nlp.transcribe.meniscus`; ``n`` is then the meniscus's segments, and far
+        fewer reach a given accuracy, see the README).
+    s_gel, w_gel, s_gf : float, optional
+        Gel surface tension, gel adhesion and gel-fluid tension (default ``s``,
+        ``w``, 0: the paper's model).  Other values need the meniscus method,
+        which is then used whatever ``method`` says; the dry cap competes (see
+        :meth:`xec_nlp.solve.meniscus_model.MeniscusModel.solve`).
+    elastic : str or callable
+        Elastic law, see :func:`xec_nlp.model.terms.elastic_law`: ``"hertz"`` (the
+        paper's ``k a^5 / 15``) or ``"sneddon"`` (the exact sphere, for large
+        contact radii; bounds ``a < 1``).
+    raise_on_failure : bool
+        Raise :class:`SolverError` when IPOPT fails (default), else return the
+        last iterate with ``success=False``.
+    **options
+        IPOPT options (for example ``tol=1e-8``).  Models are cached per
+        ``(n, grading, method, options)``, so repeated calls do not rebuild.
+    """
+    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+    if _law(elastic) is not None:
+        options = {**options, "elastic": elastic}   # part of the cached model's key
+    if params.split:
+        if method not in ("profile", "meniscus"):
+            raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
+        if params.incompressible:
+            raise ValueError("split gel / fluid surfaces with b = inf: there is no fluid foot; "
+                             "the answer is solve_tea(k, w_gel, s_gel)")
+        model = cached_meniscus_model(n, split=True, **options)
+        return model.solve(k, w, s, b, s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
+                           warm_start=warm_start, raise_on_failure=raise_on_failure)
+    if method == "meniscus":
+        if grading:
+            raise ValueError("grading applies to the profile method only")
+        if params.incompressible:    # no foot: nothing to mesh, the TEA answer
+            return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
+                                                             raise_on_failure=raise_on_failure)
+        model = cached_meniscus_model(n, **options)
+    elif method == "profile":
+        model = cached_xec_model(n, grading, **options)
+    else:
+        raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
+    return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)
+
