@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp import bands
-from xec_nlp import landscape as L
-from xec_nlp.solver import _tea_energy_on_manifold
+from xec_nlp.analyse import bands
+from xec_nlp.analyse import landscape as L
+from xec_nlp.solve.manifold import energy_on_manifold as _tea_energy_on_manifold
 
 
 def test_tea_reduced_hessian_is_second_derivative_on_manifold():
@@ -78,7 +78,7 @@ def test_quadratic_band_matches_exact_band(model):
 
 def test_band_script_runs(tmp_path):
     out = tmp_path / "land"
-    cmd = [sys.executable, "scripts/landscape.py", "--out", str(out), "--nk", "2", "--kmin", "1",
+    cmd = [sys.executable, "-m", "scripts.figures.landscape", "--out", str(out), "--nk", "2", "--kmin", "1",
            "--kmax", "10", "--eps", "0.01", "--n", "50"]
     subprocess.run(cmd, check=True, capture_output=True, env={**__import__("os").environ, "MPLBACKEND": "Agg"},
                    cwd=__import__("pathlib").Path(__file__).parents[1])

@@ -10,13 +10,13 @@ ROOT = pathlib.Path(__file__).parents[1]
 
 def run(script, *args):
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    return subprocess.run([sys.executable, f"scripts/{script}", *args], check=True,
+    return subprocess.run([sys.executable, "-m", f"scripts.reports.{script}", *args], check=True,
                           capture_output=True, text=True, env=env, cwd=ROOT)
 
 
 def test_stability_report_tiny_grid(tmp_path):
     out = tmp_path / "stab"
-    res = run("stability.py", "--out", str(out), "--ns", "25", "--ks", "1", "1000",
+    res = run("stability", "--out", str(out), "--ns", "25", "--ks", "1", "1000",
               "--ws", "0.5", "1.95", "--bk", "3", "inf")
     rows = list(csv.DictReader(open(out / "stability.csv")))
     assert len(rows) == 2 * 2 * 2
@@ -31,7 +31,7 @@ def test_stability_report_tiny_grid(tmp_path):
 
 def test_error_vs_time_report_tiny_grid(tmp_path):
     out = tmp_path / "acc"
-    run("error_vs_time.py", "--out", str(out), "--ns", "25", "50", "100", "--ks", "1",
+    run("error_vs_time", "--out", str(out), "--ns", "25", "50", "100", "--ks", "1",
         "--repeat", "1", "--qn-max", "25")
     rows = list(csv.DictReader(open(out / "error_vs_time.csv")))
     methods = {(r["method"], r["start"]) for r in rows}

@@ -1,7 +1,7 @@
 """The meniscus-only method against the full profile: error against the continuum
 reference and time, then robustness on the stability grid.
 
-    python scripts/meniscus_convergence.py [--grid] [--paper] [--small-foot]
+    python -m scripts.reports.meniscus_convergence [--grid] [--paper] [--small-foot]
 
 Part 1: at k = 1, 10, 100 (w = 1.95, b = 3k) the relative error in U of
 ``solve_xec(method="meniscus")`` for n = 12 .. 400 meniscus segments and of the
@@ -21,10 +21,10 @@ import argparse
 import numpy as np
 
 import xec_nlp
-from xec_nlp.meniscus_model import MeniscusModel
-from xec_nlp.reference import solve_reference
+from xec_nlp.solve.meniscus_model import MeniscusModel
+from xec_nlp.analyse.reference import solve_reference
 
-from timing import timed
+from scripts._shared import timed
 
 
 

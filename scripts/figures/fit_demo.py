@@ -1,7 +1,7 @@
 """README figures of the measurement room: a rendered side view with its fitted
 overlay, and a population of ten spheres (gamma and W back from their fits).
 
-    python scripts/fit_demo.py --out docs/measure
+    python -m scripts.figures.fit_demo --out docs/measure
 """
 import argparse
 import os

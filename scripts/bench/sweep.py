@@ -6,11 +6,11 @@ beforehand), mean and max IPOPT iterations per point, for the continuation
 (each point warm-started from its neighbour) and for independent cold solves
 of the same points, in the same run.  ``continuation, full secant`` is the
 walk with the predictor's full secant step (``predictor=1.0``, the default
-before the half step, see ``scripts/predictor.py``).  The last column is the
+before the half step, see ``scripts/bench/predictor.py``).  The last column is the
 ratio of the warm steps' solver time to the cold solves of the same points
 (the walk's cold first point left out of both).
 
-    python scripts/bench_sweep.py [--repeat 3]
+    python -m scripts.bench.sweep [--repeat 3]
 
 With ``--repeat`` every walk and the cold solves run that many times in turn
 and each time is the median (the machine's load moves single runs by 20 %).
@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp.continuation import continuation
+from xec_nlp.analyse.continuation import continuation
 
 
 def main():

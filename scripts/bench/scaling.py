@@ -5,11 +5,11 @@ solve at k from the solution at 1.05 k, all on the n-segment mesh (so every
 iteration is a fine-mesh iteration), timed as the median of --repeat runs, and
 the build time of the model (with its first cold solve).  "first step" is the
 first warm solve of the model, which also builds its step solver (a second
-``nlpsol`` on the same derivatives, see ``xec_nlp.ipopt.STEP_OPTIONS``).
+``nlpsol`` on the same derivatives, see ``xec_nlp.solve.ipopt.STEP_OPTIONS``).
 Prints a markdown table and the least-squares exponent of time per iteration
 in n.
 
-    python scripts/scaling.py [--repeat 5]
+    python -m scripts.bench.scaling [--repeat 5]
 """
 import argparse
 import statistics

@@ -1,6 +1,6 @@
 """Time IPOPT option sets against the current defaults, interleaved in one process.
 
-    python scripts/bench_options.py [--n 200] [--rounds 7] [--step] \
+    python -m scripts.bench.options [--n 200] [--rounds 7] [--step] \
         '{"mumps_scaling": 77, "mumps_permuting_scaling": 7}' ...
 
 Each argument is a JSON object of IPOPT options given to ``XECModel(n, **options)``
@@ -12,7 +12,7 @@ for the starts) it times 11 warm steps (from the neighbouring solution, up and
 down the sweep) and 6 cold solves per model and round, the models taking turns
 within each round so all see the same machine load; prints the medians over the
 rounds, the iterations, and the largest energy difference from the defaults.
-Robustness is the stability grid's job (``scripts/stability.py --option``).
+Robustness is the stability grid's job (``scripts/reports/stability.py --option``).
 """
 import argparse
 import json
@@ -21,7 +21,7 @@ import statistics
 import numpy as np
 
 import xec_nlp
-from xec_nlp.continuation import continuation
+from xec_nlp.analyse.continuation import continuation
 
 
 def main():

@@ -3,9 +3,9 @@
 For n in {50, 100, 200, 400, 800, 1600} at k = 1 and k = 10 (w = 1.95, s = 1,
 b = 3k) prints cold-solve wall time (median of --repeat runs, model already
 built), IPOPT iterations (all stages), time per iteration and the error of U
-against the continuum reference (meniscus shooting, xec_nlp.reference).
+against the continuum reference (meniscus shooting, xec_nlp.analyse.reference).
 
-    python scripts/bench_core.py [--repeat 5]
+    python -m scripts.bench.core [--repeat 5]
 """
 import argparse
 import statistics
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp.reference import solve_reference
+from xec_nlp.analyse.reference import solve_reference
 
 NS = (50, 100, 200, 400, 800, 1600)
 

@@ -5,11 +5,11 @@ b/k in {0.1, 1, 10, 1e3, 1e5, inf}, n in {25, 100, 400, 1600}.  For each case:
 success, iterations, final constraint violation and KKT residual (evaluated
 independently of IPOPT), U against the TEA bound, whether the result lies
 on the spurious h -> 0 branch, and the largest angle by which the profile turns
-at a vertex (above 90 degrees it folds, see ``xec_nlp.outcome.FOLD_TURN``).  Writes stability.csv (incrementally),
+at a vertex (above 90 degrees it folds, see ``xec_nlp.solve.outcome.FOLD_TURN``).  Writes stability.csv (incrementally),
 stability.md (success rate by region) and stability_iterations.png (heat map
 of mean iterations over (k, w)).
 
-    python scripts/stability.py --out stability_out [--ns 25 100 400 1600]
+    python -m scripts.reports.stability --out stability_out [--ns 25 100 400 1600]
 """
 import argparse
 import csv
@@ -20,9 +20,9 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp import geometry
+from xec_nlp.model import geometry
 from xec_nlp.progress import progress
-from xec_nlp.landscape import kkt_residuals
+from xec_nlp.analyse.landscape import kkt_residuals
 
 KS = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
 WS = [0.2, 0.5, 1.0, 1.5, 1.95, 1.999]

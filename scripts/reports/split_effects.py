@@ -2,12 +2,12 @@
 radius against k as the gel-fluid tension, the gel's own tension or the elastic
 law change.
 
-    python scripts/split_effects.py --out docs/split
+    python -m scripts.reports.split_effects --out docs/split
 
 Continuation in k (0.3-200, w = 1.9, b = 3k) of the meniscus method with split
 surfaces (n = 50) for the paper's model and seven departures from it (the last
 two: Sneddon's exact-sphere elastic law in place of Hertz's, see
-``xec_nlp.energy.sneddon``); writes
+``xec_nlp.model.energy.sneddon``); writes
 ``split_effects.csv`` (one row per point, as each is solved) and
 ``split_effects.png`` (h/R0, contact radius and foot volume against k).  A point
 where no foot survives is the dry cap (TEA with the gel's tensions), marked in the
@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 import xec_nlp
-from xec_nlp.meniscus_model import MeniscusModel
+from xec_nlp.solve.meniscus_model import MeniscusModel
 
 SETS = (
     ("paper: s_gel = s, w_gel = w, s_gf = 0", {}),

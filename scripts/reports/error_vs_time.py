@@ -10,7 +10,7 @@ plus graded meshes (shorter segments in the foot), one of them with a
 16-segment first stage, and the meniscus-only method (``--meniscus-max``).  Writes error_vs_time.md,
 error_vs_time.csv and error_vs_time.png.
 
-    python scripts/error_vs_time.py --out accuracy_out
+    python -m scripts.reports.error_vs_time --out accuracy_out
 """
 import argparse
 import csv
@@ -20,11 +20,11 @@ import os
 import numpy as np
 
 import xec_nlp
-from xec_nlp.meniscus_model import MeniscusModel
+from xec_nlp.solve.meniscus_model import MeniscusModel
 
-from timing import timed
+from scripts._shared import timed
 from xec_nlp.progress import progress
-from xec_nlp.reference import solve_reference
+from xec_nlp.analyse.reference import solve_reference
 
 NS = [25, 50, 100, 200, 400, 800, 1600]
 KS = [0.1, 1.0, 10.0, 100.0]

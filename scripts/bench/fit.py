@@ -5,7 +5,7 @@ Builds the library 10 w (1.5..1.95) x 100 k (0.1..100) at n = 200 on a
 to 2 degrees, 0.5 % noise, 2000 points) at (k, w) off the grid and prints the
 time and the recovered values.
 
-    python scripts/bench_fit.py [--n 200] [--workers 2]
+    python -m scripts.bench.fit [--n 200] [--workers 2]
 """
 import argparse
 import concurrent.futures
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp import fitting
+from xec_nlp.measure import fit as fitting_fit, library as fitting, synthetic
 
 
 def main(argv=None):
@@ -40,10 +40,10 @@ def main(argv=None):
     for k, w in [(0.3, 1.55), (0.8, 1.93), (2.7, 1.66), (7.5, 1.87), (18.0, 1.6), (48.0, 1.78)]:
         sol = model.solve(k, w, b=lib.b_over_k * k)
         R0 = rng.uniform(10, 60)
-        x, z = fitting.synthetic_edge(sol.profile, R0=R0, tilt_deg=rng.uniform(-2, 2),
+        x, z = synthetic.synthetic_edge(sol.profile, R0=R0, tilt_deg=rng.uniform(-2, 2),
                                       shift=rng.uniform(-50, 50, 2), noise=0.005, rng=rng)
         t1 = time.perf_counter()
-        fit = fitting.fit_profile(x, z, lib, model=model)
+        fit = fitting_fit.fit_profile(x, z, lib, model=model)
         dt = time.perf_counter() - t1
         print(f"| {k:g} | {w:g} | {fit.k:.4g} | {fit.w:.4f} | {abs(fit.k - k) / k:.1%} | {abs(fit.w - w):.3f} | "
               f"{abs(fit.R0 - R0) / R0:.2%} | ({fit.library_k:.3g}, {fit.library_w:.3g}) | {dt:.2f} |", flush=True)

@@ -1,6 +1,6 @@
 """Energy-landscape figures (the paper's Fig. 3B-E, for TEA and XEC).
 
-    python scripts/landscape.py --out landscape_out [--nk 12] [--n 200]
+    python -m scripts.figures.landscape --out landscape_out [--nk 12] [--n 200]
 
 Writes bands.csv (one row per model, eps and k: minimiser and band limits in
 h and R), tea_landscape.png (Fig. 3E), band_plane.png (Fig. 3B), h_bands.png
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from xec_nlp.bands import energy_band
+from xec_nlp.analyse.bands import energy_band
 
 
 def main(argv=None):

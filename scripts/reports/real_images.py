@@ -4,7 +4,7 @@ The photographs are not part of the project (GPL, see the folder's README):
 the script reads them from a folder given on the command line (default
 ``../shared/real-images`` beside the checkout) and prints one table.
 
-    python scripts/real_images.py [FOLDER]
+    python -m scripts.reports.real_images [FOLDER]
 """
 import os
 import sys
@@ -26,7 +26,7 @@ PUBLISHED = {
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    folder = argv[0] if argv else os.path.join(os.path.dirname(__file__), "..", "..", "shared", "real-images")
+    folder = argv[0] if argv else os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "real-images")
     if not os.path.isdir(folder):
         print(f"no folder {folder}: nothing to do")
         return 0

@@ -1,7 +1,7 @@
 """The README's command reference, written from the commands' own parsers.
 
-    python scripts/command_reference.py               # print it
-    python scripts/command_reference.py --write README.md   # replace the README's section
+    python -m scripts.tools.command_reference               # print it
+    python -m scripts.tools.command_reference --write README.md   # replace the README's section
 
 One table per command (option, arguments, default, meaning with units); the
 README section "Command reference" is this output, and a test checks that every

@@ -1,7 +1,7 @@
 """Cost of writing one sweep point as the sweep grows: the profile store against the old
 ``profiles.npz`` rewrite, measured in the same run.
 
-    python scripts/bench_store.py [--points 10000] [--n 200]
+    python -m scripts.bench.store [--points 10000] [--n 200]
 
 For the store: the full per-point write of ``xec-sweep`` (its CSV row, fsync'd, and its
 profile appended to the store, fsync'd) timed point by point over one sweep of
@@ -24,7 +24,7 @@ import numpy as np
 import xec_nlp
 from xec_nlp.cli.sweep import _Writer
 from xec_nlp.progress import progress
-from xec_nlp.solution import ROW_FIELDS
+from xec_nlp.model.solution import ROW_FIELDS
 
 
 def store_timings(folder, points, n):

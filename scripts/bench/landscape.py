@@ -2,13 +2,13 @@
 (>= 40 constrained solves) and one sensitivity query (first, with the build of
 the derivative functions, and repeated).
 
-    python scripts/bench_landscape.py
+    python -m scripts.bench.landscape
 """
 import statistics
 import time
 
 import xec_nlp
-from xec_nlp import bands, landscape
+from xec_nlp.analyse import bands, landscape
 
 
 def main():

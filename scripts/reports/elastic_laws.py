@@ -1,6 +1,6 @@
 """Where Sneddon's exact-sphere elastic law parts from the paper's Hertz law.
 
-    python scripts/elastic_laws.py
+    python -m scripts.reports.elastic_laws
 
 Prints a markdown table (the README's): cap height h and gel contact radius a of
 the TEA model and of the XEC model (n = 200, b = 3k, each law's own continuation

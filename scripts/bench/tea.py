@@ -1,9 +1,9 @@
 """TEA solves: the closed-form root on the volume manifold against the IPOPT NLP, same run.
 
-    python scripts/bench_tea.py [--repeat 2000]
+    python -m scripts.bench.tea [--repeat 2000]
 
 For a few (k, w) of the paper's range: median wall time of ``solve_tea`` (the
-default, :mod:`xec_nlp.tea`) and of ``TEAModel(method="ipopt")`` (the previous
+default, :mod:`xec_nlp.solve.manifold`) and of ``TEAModel(method="ipopt")`` (the previous
 path: a 400-point grid, then IPOPT on three variables), their ratio, the
 iterations of each, and the largest difference in h and U between them.
 """
@@ -11,7 +11,7 @@ import argparse
 
 import xec_nlp
 
-from timing import timed
+from scripts._shared import timed
 
 CASES = ((0.1, 1.95), (1.0, 1.95), (10.0, 1.95), (200.0, 1.95), (1.0, 0.5), (1e4, 1.0))
 

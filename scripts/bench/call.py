@@ -1,6 +1,6 @@
 """What calling IPOPT costs besides IPOPT: ``CompiledNLP.run`` against a plain call.
 
-    python scripts/bench_call.py [--ns 50 200 800] [--rounds 200]
+    python -m scripts.bench.call [--ns 50 200 800] [--rounds 200]
 
 ``CompiledNLP.run`` hands the ``nlpsol`` NumPy arrays bound to a CasADi
 ``FunctionBuffer``; the plain call, ``solver(x0=..., p=..., ...)`` with NumPy
@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp.outcome import param_vector
-from xec_nlp.params import Params
+from xec_nlp.solve.outcome import param_vector
+from xec_nlp.model.params import Params
 
 
 def plain(compiled, x0, p, lam_g0, lam_x0):

@@ -1,6 +1,6 @@
 """How far along the secant a continuation's predictor should step (issue #11).
 
-    python scripts/predictor.py [--ns 50 200 800] [--fractions 1 0.75 0.5 0.25 0]
+    python -m scripts.bench.predictor [--ns 50 200 800] [--fractions 1 0.75 0.5 0.25 0]
                                 [--meniscus] [--step-mu-init 1e-9 1e-12]
                                 [--step-options '{"recalc_y": "yes"}' ...]
 
@@ -15,7 +15,7 @@ fraction with the first step options; every walk must find the same minima).  ``
 (n = 25 and 50 unless ``--ns`` is given).  ``--step-mu-init`` repeats every
 row with IPOPT's initial barrier parameter of the steps set to each value
 (``XECModel(step_options={"mu_init": ...})``; the default is
-``xec_nlp.ipopt.STEP_OPTIONS``); ``--step-options`` does the same with whole
+``xec_nlp.solve.ipopt.STEP_OPTIONS``); ``--step-options`` does the same with whole
 JSON objects of step options.
 """
 import argparse
@@ -24,8 +24,8 @@ import json
 import numpy as np
 
 import xec_nlp
-from xec_nlp.continuation import continuation
-from xec_nlp.meniscus_model import MeniscusModel
+from xec_nlp.analyse.continuation import continuation
+from xec_nlp.solve.meniscus_model import MeniscusModel
 
 CASES = [(1.95, 3.0), (1.5, 3.0), (1.0, 3.0), (0.5, 3.0), (1.95, 100.0)]
 

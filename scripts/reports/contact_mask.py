@@ -1,11 +1,11 @@
 """Image fits with and without the contact mask (``fit_image(contact_mask_px=)``).
 
-    python scripts/contact_mask.py
-    python scripts/contact_mask.py --small --uncapped   # the mask without its 5 % cap
-    python scripts/contact_mask.py --reflection         # grey glass with the sphere's mirror image
-    python scripts/contact_mask.py --large              # 500 px radius, masks of 8-24 px
-    python scripts/contact_mask.py --mask-px 8          # another mask than the default
-    python scripts/contact_mask.py --reflection --grey-mask-px 2
+    python -m scripts.reports.contact_mask
+    python -m scripts.reports.contact_mask --small --uncapped   # the mask without its 5 % cap
+    python -m scripts.reports.contact_mask --reflection         # grey glass with the sphere's mirror image
+    python -m scripts.reports.contact_mask --large              # 500 px radius, masks of 8-24 px
+    python -m scripts.reports.contact_mask --mask-px 8          # another mask than the default
+    python -m scripts.reports.contact_mask --reflection --grey-mask-px 2
 
 Rendered side views (``measure.synthetic.render_side_view``, 16 bit, grey glass
 0.6, noise draws 0-3) of profiles solved at n = 400, fitted with the test

@@ -2,7 +2,7 @@
 time at about 1000 x 600 pixels with the library loaded, and a batch of
 images on 1 and on 2 worker processes, same run.
 
-    python scripts/bench_image.py [--images 100] [--repeat 5]
+    python -m scripts.bench.image [--images 100] [--repeat 5]
 """
 import argparse
 import concurrent.futures

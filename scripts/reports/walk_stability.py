@@ -1,6 +1,6 @@
 """Continuation on stiff and extreme cases: walks against cold solves (issue #11).
 
-    python scripts/walk_stability.py [--ns 100 400] [--per-decade 1] [--check-n 1600]
+    python -m scripts.reports.walk_stability [--ns 100 400] [--per-decade 1] [--check-n 1600]
                                      [--step-options JSON] [--out DIR]
 
 The stability grid's k values (1e-3 .. 1e5, a decade a step; ``--per-decade N``
@@ -23,7 +23,7 @@ import os
 import numpy as np
 
 import xec_nlp
-from xec_nlp.continuation import continuation
+from xec_nlp.analyse.continuation import continuation
 
 KS = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
 WS = [0.2, 0.5, 1.0, 1.5, 1.95, 1.999]

@@ -1,6 +1,6 @@
 """How much of a fit's error is the model's own discretisation: noise-free edges.
 
-    python scripts/fit_model_bias.py
+    python -m scripts.reports.fit_model_bias
 
 Edges of accurate profiles (meniscus method, n = 100, error ~1e-10) sampled densely
 with 1e-4 R0 of noise, R0 = 60, fitted with the default fit model (full profile,
@@ -15,8 +15,8 @@ import xec_nlp
 from xec_nlp.measure import library as lib_mod
 from xec_nlp.measure import synthetic as syn
 from xec_nlp.measure.fit import fit_profile
-from xec_nlp.meniscus_model import MeniscusModel
-from xec_nlp.params import b_over_k_from_poisson
+from xec_nlp.solve.meniscus_model import MeniscusModel
+from xec_nlp.model.params import b_over_k_from_poisson
 
 
 def main():

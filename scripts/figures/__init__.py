@@ -1,0 +1,1 @@
+"""Figures of the documentation (the landscape, the measurement room)."""

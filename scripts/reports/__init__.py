@@ -1,0 +1,1 @@
+"""Reports: accuracy, stability and model studies, with the tables and figures of ``docs/``."""

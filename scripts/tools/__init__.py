@@ -1,0 +1,1 @@
+"""Maintenance tools (the command reference of the docs, written from the parsers)."""
