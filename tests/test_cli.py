@@ -212,15 +212,24 @@ def test_profile_store_round_trip_and_interrupted_tail(tmp_path):
         ProfileStore(tmp_path / "new").append("xec", 1, 1, 1, 1, np.zeros(4))
 
 
-def test_readme_command_reference_lists_every_option():
-    """The README's reference is generated from the parsers; it must not drift from them."""
+def test_command_reference_page_is_what_the_parsers_say():
+    """The docs' command reference is generated from the parsers; it must not drift from
+    them: the page holds exactly the generated text, and every option is in it."""
     import argparse
     import pathlib
+    import sys
 
     from xec_nlp.cli import fit, solve, sweep
-    readme = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
-    start = readme.index("<!-- command-reference -->")
-    section = readme[start:readme.index("<!-- /command-reference -->")]
+    root = pathlib.Path(__file__).parent.parent
+    sys.path.insert(0, str(root))
+    try:
+        from scripts.tools.command_reference import END, START, reference
+    finally:
+        sys.path.remove(str(root))
+    page = (root / "docs" / "guide" / "command-reference.md").read_text()
+    section = page[page.index(START) + len(START):page.index(END)]
+    assert section.strip() == reference().strip(), \
+        "re-run python -m scripts.tools.command_reference --write docs/guide/command-reference.md"
     for name, make in (("xec-sweep", sweep.parser), ("xec-solve", solve.parser),
                        ("xec-fit", fit._fit_parser)):
         part = section[section.index(f"#### `{name}`"):]

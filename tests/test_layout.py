@@ -2,7 +2,7 @@
 
 The rooms, bottom to top (a module may import from its own rank or below, never above):
 
-    utilities (_version, cache, progress, store) < model < transcribe < solve < analyse
+    utilities (_version, cache, progress, records, store) < model < transcribe < solve < analyse
     < measure, plotting < cli < the package itself (xec_nlp/__init__, _compat)
 
 Imports inside functions count as edges too: a lazy import that hides a circle is
@@ -19,7 +19,7 @@ import xec_nlp
 from xec_nlp._compat import MOVED, XECDeprecationWarning
 
 PACKAGE = pathlib.Path(xec_nlp.__file__).parent
-RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "model": 1, "transcribe": 2,
+RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "model": 1, "transcribe": 2,
          "solve": 3, "analyse": 4, "measure": 5, "plotting": 5, "cli": 6, "_compat": 7}
 MAX_LINES = 400
 
@@ -164,7 +164,7 @@ def test_only_the_image_room_imports_scikit_image_and_only_figures_import_matplo
         if "skimage" in roots:
             assert name.startswith("xec_nlp.measure."), name
         if "matplotlib" in roots:
-            assert name == "xec_nlp.plotting" or name.startswith("xec_nlp.cli."), name
+            assert name.startswith(("xec_nlp.plotting", "xec_nlp.cli.")), name
 
 
 def test_the_public_api_is_unchanged():

@@ -72,14 +72,14 @@ def test_bad_terms_are_refused():
         xec_nlp.TEAModel(terms=terms.DEFAULT_TERMS + (bad,)).solve(1.0, 1.9)
 
 
-def test_readme_terms_example_runs():
-    """The README's example of a user term and elastic law runs and does what it says."""
+def test_docs_terms_example_runs():
+    """The docs' example of a user term and elastic law runs and does what it says."""
     import pathlib
     import re
-    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
-    block = re.search(r"<!-- terms-example -->\s*```python\n(.*?)```", readme, re.S).group(1)
+    page = (pathlib.Path(__file__).parents[1] / "docs" / "physics" / "extensions.md").read_text()
+    block = re.search(r"<!-- terms-example -->\s*```python\n(.*?)```", page, re.S).group(1)
     namespace = {}
-    exec(compile(block, "README terms example", "exec"), namespace)
+    exec(compile(block, "docs terms example", "exec"), namespace)
     sol = namespace["sol"]
     assert sol.success and sol.terms["line_tension"] == pytest.approx(
         0.01 * 2 * math.pi * sol.contact_radius, rel=1e-6)

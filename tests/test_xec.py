@@ -121,15 +121,15 @@ def test_solver_failure_is_reported():
     assert not sol.success and sol.status == "Maximum_Iterations_Exceeded"
 
 
-def test_readme_quickstart_runs():
+def test_guide_quickstart_runs():
     import pathlib
     import re
-    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
-    block = re.search(r"<!-- quickstart -->\s*```python\n(.*?)```", readme, re.S).group(1)
+    guide = (pathlib.Path(__file__).parents[1] / "docs" / "guide" / "python.md").read_text()
+    block = re.search(r"<!-- quickstart -->\s*```python\n(.*?)```", guide, re.S).group(1)
     assert len(block.strip().splitlines()) <= 10
     namespace = {}
-    exec(compile(block, "README quickstart", "exec"), namespace)
-    assert namespace["sol"].success
+    exec(compile(block, "guide quickstart", "exec"), namespace)
+    assert namespace["sol"].success and namespace["warm"].success
 
 
 def test_ipopt_failure_is_reported_with_its_own_status():

@@ -1,11 +1,11 @@
-"""The README's command reference, written from the commands' own parsers.
+"""The command reference of the docs, written from the commands' own parsers.
 
-    python -m scripts.tools.command_reference               # print it
-    python -m scripts.tools.command_reference --write README.md   # replace the README's section
+    python -m scripts.tools.command_reference                # print it
+    python -m scripts.tools.command_reference --write docs/guide/command-reference.md
 
-One table per command (option, arguments, default, meaning with units); the
-README section "Command reference" is this output, and a test checks that every
-option of every command appears in it.
+One table per command (option, arguments, default, meaning with units); the page
+``docs/guide/command-reference.md`` is this output between its markers, and a
+test checks that it still is.
 """
 
 from __future__ import annotations
@@ -50,8 +50,8 @@ def reference() -> str:
 
 
 def main():
-    ap = argparse.ArgumentParser(description="The README's command reference.")
-    ap.add_argument("--write", metavar="README", help="replace the section between "
+    ap = argparse.ArgumentParser(description="The command reference of the docs.")
+    ap.add_argument("--write", metavar="PAGE", help="replace the section between "
                                                       f"{START} and {END} of this file")
     args = ap.parse_args()
     if not args.write:

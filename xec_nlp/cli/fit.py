@@ -167,7 +167,7 @@ def _overlay(fit, source, path):
         ax.plot(e.points[:, 0], e.points[:, 1], ".", ms=1.5, color="0.3", label="edge points (levelled)")
         curve = fit.model_curve()
         ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1.2,
-                label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.3f}±{fit.w_std:.3f}")
+                label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.4g}±{fit.w_std:.2g}")
         ax.set_xlim(e.points[:, 0].min(), e.points[:, 0].max())
         ax.set_aspect("equal")
         ax.legend(fontsize=7)

@@ -1,16 +1,15 @@
-"""Figures.  Room: *plots*.
+"""Figures of solutions and sweeps: morphologies, energy terms, cap geometry, 2-D grids.
 
-matplotlib is imported inside each function (it is an optional extra: ``pip
-install xec_nlp[plot]``).  Every function takes ``ax=None`` (a new figure is
-made) and returns the axes.  Inputs are solutions or column tables (dicts of
-arrays, as :meth:`xec_nlp.analyse.continuation.Sweep.table` gives, or a CSV read back).
+Room: *plots*.  Inputs are solutions or column tables (dicts of arrays, as
+:meth:`xec_nlp.analyse.continuation.Sweep.table` gives, or a CSV read back).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .model import geometry
+from ..model import geometry
+from ._axes import axes as _axes
 
 TERM_STYLE = {"hertz": "tab:red", "bulk": "tab:purple", "surface": "tab:blue",
               "adhesion": "tab:green", "energy": "black"}
@@ -36,13 +35,6 @@ def _param_axis(ax, x):
     label, log = PARAM_AXES[x]
     ax.set_xscale("log" if log else "linear")
     ax.set_xlabel(label)
-
-
-def _axes(ax, **subplot_kw):
-    if ax is None:
-        import matplotlib.pyplot as plt
-        _, ax = plt.subplots(**subplot_kw)
-    return ax
 
 
 def plot_morphology(solution, ax=None, offset=0.0, color="tab:blue", show_cap=True, label=None):
@@ -165,135 +157,4 @@ def plot_solution(solution, ax=None):
                  f" h = {solution.h:.4f}, dV = {solution.foot_volume:.3g}", fontsize=8)
     ax.set_xlabel("rho / R0")
     ax.set_ylabel("z / R0")
-    return ax
-
-
-def plot_tea_landscape(k, w, s=1.0, ax=None, levels=40):
-    """TEA energy over (h, R) with the volume-constraint curve (red) and the
-    constrained minimiser (the paper's Fig. 3E)."""
-    from .analyse.bands import tea_energy_map
-    from .solve.api import solve_tea
-    ax = _axes(ax)
-    h, R, U = tea_energy_map(k, w, s)
-    mesh = ax.contourf(h, R, U.T, levels=levels, cmap="viridis")
-    ax.figure.colorbar(mesh, ax=ax, label="U / (gamma R0^2)")
-    hh = np.linspace(max(h[0], 0.3), min(h[-1], 2.0), 300)
-    RR = geometry.tea_radius(hh)
-    keep = (RR >= R[0]) & (RR <= R[-1])
-    ax.plot(hh[keep], RR[keep], color="red", lw=2, label="volume constraint")
-    sol = solve_tea(k, w, s)
-    ax.plot([sol.h], [sol.R], "o", color="white", mec="black", label="minimum")
-    ax.set_xlabel("h / R0")
-    ax.set_ylabel("R / R0")
-    ax.set_title(f"TEA energy landscape, k = {k:g}, w = {w:g}")
-    ax.legend(fontsize=8, loc="upper right")
-    return ax
-
-
-def plot_band_vs_k(table, name, ax=None):
-    """``name`` ("h" or "R") against k with grey eps-bands (Fig. 3C-D).
-
-    ``table`` maps ``(model, eps)`` to dicts of arrays ``k, value, low, high``.
-    """
-    ax = _axes(ax)
-    styles = {"xec": ("-", "tab:blue"), "tea": ("--", "0.45")}
-    for (model, eps), cols in sorted(table.items(), key=lambda item: -item[0][1]):
-        ls, shade = styles[model]
-        ax.fill_between(cols["k"], cols["low"], cols["high"], color=shade, alpha=0.18,
-                        label=f"{model.upper()} within {100 * eps:g} %")
-    for model, (ls, _) in styles.items():
-        for (m, eps), cols in table.items():
-            if m == model:
-                ax.semilogx(cols["k"], cols["value"], ls=ls, color="black", label=f"{model.upper()} minimum")
-                break
-    ax.set_xscale("log")
-    ax.set_xlabel("k = K R0 / gamma")
-    ax.set_ylabel(f"{name} / R0")
-    ax.legend(fontsize=7)
-    return ax
-
-
-def plot_band_plane(table, ax=None):
-    """Minimiser (thick) and eps-band limits (thin) in the (h, R) plane as k varies (Fig. 3B).
-
-    ``table`` maps ``(model, eps)`` to dicts with ``h, R, h_low, h_high, R_low, R_high``.
-    """
-    ax = _axes(ax)
-    colors = {"xec": "tab:blue", "tea": "black"}
-    for (model, eps), cols in table.items():
-        c = colors[model]
-        ax.plot(cols["h"], cols["R"], color=c, lw=2.5, label=f"{model.upper()} minimum")
-        ax.plot(cols["h_low"], cols["R_high"], color=c, lw=0.8, ls=":" if model == "xec" else "-",
-                label=f"{model.upper()} {100 * eps:g} % band")
-        ax.plot(cols["h_high"], cols["R_low"], color=c, lw=0.8, ls=":" if model == "xec" else "-")
-    ax.set_xlabel("h / R0")
-    ax.set_ylabel("R / R0")
-    ax.legend(fontsize=7)
-    return ax
-
-
-def plot_edge_map(edge_map, image=None, ax=None, fit=None):
-    """A side view with its edge map: the image (if given), the edge points,
-    the glass line, the contact points and angles, and a fitted model.
-
-    Parameters
-    ----------
-    edge_map : xec_nlp.measure.image.EdgeMap
-    image : array_like or path, optional
-        Drawn underneath, in pixel coordinates.
-    fit : xec_nlp.measure.fit.ProfileFit, optional
-        Its sphere and glass drawn over the edge.
-    """
-    ax = _axes(ax, figsize=(7, 4.5))
-    if image is not None:
-        from .measure.image import load_image
-        ax.imshow(load_image(image), cmap="gray", vmin=0, vmax=1)
-    px = edge_map.to_pixels(edge_map.points)
-    ax.plot(px[:, 0], px[:, 1], ".", ms=1.2, color="tab:cyan", label="edge points")
-    if edge_map.edge is not None:
-        e = edge_map.edge
-        kept = edge_map.to_pixels(e.to_input_frame(e.points))
-        ax.plot(kept[:, 0], kept[:, 1], ".", ms=1.2, color="tab:blue", label="edge used")
-        cols = np.array([0, edge_map.shape[1] - 1], dtype=float)
-        slope, icpt = edge_map.substrate
-        xs = cols * edge_map.pixel_size
-        line = edge_map.to_pixels(np.column_stack([xs, slope * xs + icpt]))
-        ax.plot(line[:, 0], line[:, 1], "-", color="tab:orange", lw=1, label="glass line")
-        for (x, z), ang in zip(edge_map.contact_points, edge_map.contact_angles):
-            if np.isfinite(x):
-                c = edge_map.to_pixels(np.array([[x, z]]))[0]
-                ax.plot(*c, "o", color="tab:red", ms=5)
-                ax.annotate(f"{ang:.1f}°", c, textcoords="offset points", xytext=(0, 12),
-                            color="tab:red", ha="center", fontsize=9)
-        if fit is not None:
-            curve = edge_map.to_pixels(e.to_input_frame(fit.model_curve()))
-            ax.plot(curve[:, 0], curve[:, 1], "--", color="tab:red", lw=1.2,
-                    label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.3f}±{fit.w_std:.3f}")
-    ax.set_xlim(0, edge_map.shape[1])
-    ax.set_ylim(edge_map.shape[0], 0)
-    ax.set_aspect("equal")
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.02), ncol=2, frameon=False)
-    ax.set_axis_off()
-    if edge_map.warnings:
-        ax.set_title("; ".join(edge_map.warnings)[:110], fontsize=7)
-    return ax
-
-
-def plot_population(population, ax=None):
-    """k fitted from each profile against ``K R0 / gamma`` with the population
-    gamma, and the identity line (the paper's Fig. 2B inset)."""
-    ax = _axes(ax, figsize=(4.5, 4.2))
-    p = population
-    ax.errorbar(p.k_expected, p.k, yerr=2 * p.k_std, fmt="o", ms=4, color="tab:blue",
-                label="spheres (2 sigma)")
-    lo = 0.7 * min(p.k.min(), p.k_expected.min())
-    hi = 1.4 * max(p.k.max(), p.k_expected.max())
-    ax.plot([lo, hi], [lo, hi], "--", color="0.4", lw=1, label="identity")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"$K R_0 / \gamma$")
-    ax.set_ylabel("k from the profile")
-    ax.set_title(f"gamma = {1e3 * p.gamma:.1f} ± {1e3 * p.gamma_std:.1f} mN/m, "
-                 f"W = {1e3 * p.W:.1f} ± {1e3 * p.W_std:.1f} mN/m", fontsize=8)
-    ax.legend(fontsize=8)
     return ax
