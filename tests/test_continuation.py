@@ -155,8 +155,7 @@ def test_interrupted_sweep_resumes_without_resolving(tmp_path, monkeypatch):
         return real(values, **kw)
 
     monkeypatch.setattr(cli, "continuation", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        sweep_main(args)
+    assert sweep_main(args) == 130             # Ctrl-C: the shell's code, no traceback
     with open(out / "sweep.csv") as fh:
         first = list(csv.DictReader(fh))
     assert len(first) == 3

@@ -2,21 +2,30 @@
 
 Room: *CLI*.  Nothing here solves anything.  Exit status of every command:
 0 success, 1 a run that failed (a solve or a fit did not converge, a file
-could not be read), 2 bad usage (an option out of its range, a missing file).
+could not be read), 2 bad usage (an option out of its range, a missing file, an
+output folder that cannot be used), 130 stopped by Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import math
+import os
+import signal
 import sys
+import threading
+import time
 
 from ..model import params
+from ..records import OutputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 EXIT_CODES = ("exit status: 0 success; 1 a run failed (a solve or fit did not converge); "
-              "2 bad usage (the message names the option and its valid range)")
+              "2 bad usage (the message names the option and its valid range); 130 stopped by "
+              "Ctrl-C (what was written is whole)")
 
 
 class Parser(argparse.ArgumentParser):
@@ -102,3 +111,63 @@ def rigidity_from_young(E, nu, name="--E"):
     if nu is None:
         raise ValueError(f"{name} needs --nu (K = 4E / (3 (1 - nu^2)))")
     return params.rigidity_from_young(finite(name, E, low=0, unit=" Pa"), nu)
+
+
+EXIT_INTERRUPTED = 130      # the shell's code for a run stopped by SIGINT (128 + 2)
+
+
+class Interrupted(Exception):
+    """Ctrl-C was pressed: the run stops at the next point between two results."""
+
+
+@contextlib.contextmanager
+def interruptible(prog):
+    """SIGINT handled between results: the first Ctrl-C lets the solve or fit in progress
+    finish, after which :func:`stop_requested` is true (the writers then raise
+    :class:`Interrupted`: everything written so far stays, whole); a second Ctrl-C stops
+    at once (KeyboardInterrupt).  Yields the ``stop_requested`` callable.
+
+    A Python SIGINT handler is needed because IPOPT runs in C: the default handler's
+    KeyboardInterrupt surfaced inside CasADi's call as a SystemError, or was lost and
+    the run went on to its end."""
+    pressed = []
+
+    def handler(signum, frame):
+        pressed.append(time.time())
+        if len(pressed) > 1:
+            raise KeyboardInterrupt
+        print(f"{prog}: interrupted: stopping after the one in progress (Ctrl-C again to "
+              "stop at once)", file=sys.stderr, flush=True)
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, handler) if main_thread else None
+    try:
+        yield lambda: bool(pressed)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, old)
+
+
+def command(prog):
+    """Decorator of a command's ``main``: what no command may show a user as a traceback.
+
+    An output that cannot be used (:class:`~xec_nlp.records.OutputError`) is bad usage
+    (exit 2, one line); Ctrl-C is exit 130 with one line saying what was kept; a closed
+    pipe (``xec-solve ... | head -1``) ends the command quietly."""
+    def wrap(main):
+        @functools.wraps(main)
+        def run(argv=None):
+            try:
+                return main(argv)
+            except OutputError as err:
+                return usage_error(prog, err)
+            except (Interrupted, KeyboardInterrupt):
+                print(f"{prog}: stopped by Ctrl-C; what was written is whole (--resume "
+                      "continues where it stopped)", file=sys.stderr)
+                return EXIT_INTERRUPTED
+            except BrokenPipeError:
+                # the reader went away: no traceback, and none when Python flushes stdout
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+                return EXIT_FAILED
+        return run
+    return wrap

@@ -9,7 +9,6 @@ from what was written (:func:`make_figures`).
 
 from __future__ import annotations
 
-import csv
 import itertools
 import math
 import os
@@ -26,8 +25,11 @@ from ..progress import progress
 from ..solve.meniscus_model import MeniscusModel
 from ..solve.tea_model import TEAModel
 from ..solve.xec_model import XECModel
-from ..store import ProfileStore
-from .common import EXIT_FAILED, EXIT_OK, finite, physical_scale, rigidity_from_young, usage_error
+from ..records import FolderLock, OutputError, Table, check_folder, check_manifest, read_table
+from ..store import ProfileStore, check_resumable, profile_key
+from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
+from .common import (EXIT_FAILED, EXIT_OK, Interrupted, command, finite, interruptible,
+                     physical_scale, rigidity_from_young, usage_error)
 from .sweep_figures import make_figures
 from .sweep_options import FIXED_DEFAULTS, PROG, RANGE_DEFAULTS, SPLIT, SWEPT, _flags, parser
 
@@ -179,8 +181,9 @@ def plan(args) -> Plan:
                 finite(flag, v, low=0, low_open=name != "s_gf")
         if vals is not None and len(set(vals)) != len(vals):
             raise ValueError(f"the values of {name} repeat")
-    if args.n < 8:
-        raise ValueError(f"--n = {args.n} must be an integer >= 8 (XEC profile segments)")
+    if not 8 <= args.n <= MAX_SEGMENTS:
+        raise ValueError(f"--n = {args.n} must be an integer in 8 .. {MAX_SEGMENTS} (XEC profile "
+                         f"segments){MAX_SEGMENTS_WHY}")
     models = ("xec", "tea") if args.model == "both" else (args.model,)
     notes = []
     split = any(values[name] is not None for name in SPLIT)
@@ -217,32 +220,33 @@ def point_key(model, params) -> tuple:
     return (model,) + tuple(float(f"{getattr(params, name):.12g}") for name in SWEPT)
 
 
-def _done_keys(path, fields):
-    if not os.path.exists(path):
-        return set()
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        if tuple(reader.fieldnames or ()) != fields:
-            raise ValueError(f"--resume: {path} has other columns than this sweep writes "
-                             "(SI columns come with --R0 --gamma): use another --out")
-        return {point_key(r["model"], Params(*(float(r[name]) for name in SWEPT)))
-                for r in reader}
+def _done_rows(path, rows, pl):
+    """The points already in ``sweep.csv`` (its ``rows``, checked against this run): their keys."""
+    done = set()
+    for number, r in enumerate(rows, start=2):
+        try:
+            params = Params(*(float(r[name]) for name in SWEPT))
+            n = int(float(r["n"]))
+        except (ValueError, TypeError):
+            raise OutputError(f"{path}, line {number}: its parameters do not read as numbers: "
+                              "the file was damaged; repair or remove that line, or use another "
+                              "--out") from None
+        if n != pl.n or r["elastic"] != pl.elastic:
+            raise OutputError(f"--resume: {path} holds points solved with n = {n}, elastic "
+                              f"{r['elastic']} (line {number}); this run has --n {pl.n}, "
+                              f"--elastic {pl.elastic}: use the same options or another --out")
+        done.add(point_key(r["model"], params))
+    return done
 
 
 class _Writer:
-    """Appends one CSV row and one profile per solved point, flushed at once."""
+    """Appends one CSV row and one profile per solved point, flushed at once; raises
+    :class:`~xec_nlp.cli.common.Interrupted` after writing when Ctrl-C was pressed."""
 
-    def __init__(self, out, fields, scale, resume, bar, quiet):
-        self.csv_path = os.path.join(out, "sweep.csv")
-        self.fields, self.scale, self.bar, self.quiet = fields, scale, bar, quiet
-        new = not os.path.exists(self.csv_path)
-        self.fh = open(self.csv_path, "a", newline="")
-        self.writer = csv.DictWriter(self.fh, fieldnames=fields)
-        if new:
-            self.writer.writeheader()
-            self.fh.flush()
-        self.store = ProfileStore(out, resume=resume)
-        self.failed = 0
+    def __init__(self, table, store, scale, bar, quiet, stop):
+        self.table, self.store, self.scale, self.bar, self.quiet = table, store, scale, bar, quiet
+        self.stop = stop
+        self.failed = self.written = 0
 
     def __call__(self, sol):
         p = sol.params
@@ -251,77 +255,102 @@ class _Writer:
         row = sol.as_row()
         if self.scale is not None:
             row.update(sol.physical_row(*self.scale))
-        # float(v): a NumPy scalar's repr is "np.float64(...)" since NumPy 2
-        self.writer.writerow({k: (repr(float(v)) if isinstance(v, float) else v)
-                              for k, v in row.items()})
-        self.fh.flush()
-        os.fsync(self.fh.fileno())
+        self.table.append(row)
+        self.written += 1
         self.failed += not sol.success
         self.bar.update(1)
         if not self.quiet:
             self.bar.write(f"[{sol.model}] k={p.k:<9.4g} w={p.w:<6.4g} s={p.s:g} b={p.b:<9.4g} "
                            f"U={sol.energy:+.8f} it={sol.iterations:<3d} "
                            f"{1e3 * sol.wall_time:7.1f} ms {'ok' if sol.success else sol.status}")
-
-    def close(self):
-        self.fh.close()
-        self.store.close()
+        if self.stop():
+            raise Interrupted
 
 
-def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False) -> dict:
-    """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...}``."""
-    os.makedirs(out, exist_ok=True)
+def open_outputs(pl: Plan, out, resume):
+    """The folder's ``sweep.csv`` table and profile store, checked first (reading only; the
+    caller holds the folder's lock): a damaged file, a store that disagrees with its index
+    or with ``sweep.csv``, or other options than the stored run's are an
+    :class:`~xec_nlp.records.OutputError` naming the file, and nothing is changed; then
+    opened, which drops a torn last row or a profile written but not indexed."""
     fields = ROW_FIELDS + (SI_FIELDS if pl.scale is not None else ())
     csv_path = os.path.join(out, "sweep.csv")
-    if not resume and os.path.exists(csv_path):
-        os.remove(csv_path)
-    done = _done_keys(csv_path, fields)
-    solvers = {"xec": XECModel(n=pl.n, elastic=pl.elastic),
-               "tea": TEAModel(n_profile=pl.n, elastic=pl.elastic)}
-    if pl.method == "meniscus":
-        solvers["xec"] = MeniscusModel(n=pl.n, split=pl.split, elastic=pl.elastic)
-    timing = {}
-    todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
-                     for f in pl.rows() for v in pl.values[pl.along])
-    with progress(total=todo_total, desc="sweep", unit="pt") as bar:
-        writer = _Writer(out, fields, pl.scale, resume, bar, quiet)
-        try:
-            for model in pl.models:
-                for fixed in pl.rows():
-                    todo = [v for v in pl.values[pl.along]
-                            if point_key(model, pl.point(model, fixed, v)) not in done]
-                    if not todo:
-                        continue
-                    kwargs = {name: v for name, v in fixed.items() if name != pl.along}
-                    t0 = time.perf_counter()
-                    sweep = continuation(todo, vary=pl.along, b_over_k=pl.b_over_k, model=model,
-                                         solver=solvers[model], on_solution=writer, **kwargs)
-                    label = " ".join(f"{name}={v:g}" for name, v in kwargs.items()
-                                     if name in pl.across)
-                    timing[(model, label)] = time.perf_counter() - t0
-                    for line in sweep.log:
-                        bar.write(f"[{model}] {line}")
-        finally:
-            writer.close()
-    if figures:
-        make_figures(out, pl, solvers["xec"])
-    return {"timing": timing, "failed": writer.failed}
+    check_manifest(out, {"command": PROG, "n": pl.n, "method": pl.method,
+                         "elastic": pl.elastic, "si_columns": pl.scale is not None}, resume)
+    done = set()
+    if resume:
+        rows = read_table(csv_path, fields) if os.path.exists(csv_path) else []
+        done = _done_rows(csv_path, rows, pl)
+        stored = check_resumable(out)
+        lost = [r for r in rows if profile_key(r["model"], *(float(r[x]) for x in
+                                                              ("k", "w", "s", "b"))) not in stored]
+        if lost:
+            raise OutputError(f"--resume: {len(lost)} points of {csv_path} have no profile in "
+                              f"{os.path.join(out, 'profiles_index.csv')}: the store lost them; "
+                              "use another --out")
+    table = Table(csv_path, fields, resume=resume)
+    try:
+        store = ProfileStore(out, resume=resume)
+    except BaseException:
+        table.close()
+        raise
+    return table, store, done
 
 
+def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambda: False) -> dict:
+    """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...,
+    "written": ...}``.  One run at a time per folder (:class:`~xec_nlp.records.FolderLock`);
+    ``stop()`` true after a point: :class:`~xec_nlp.cli.common.Interrupted`."""
+    out = check_folder(out)
+    with FolderLock(out, PROG):
+        table, store, done = open_outputs(pl, out, resume)
+        solvers = {"xec": XECModel(n=pl.n, elastic=pl.elastic),
+                   "tea": TEAModel(n_profile=pl.n, elastic=pl.elastic)}
+        if pl.method == "meniscus":
+            solvers["xec"] = MeniscusModel(n=pl.n, split=pl.split, elastic=pl.elastic)
+        timing = {}
+        todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
+                         for f in pl.rows() for v in pl.values[pl.along])
+        with progress(total=todo_total, desc="sweep", unit="pt") as bar:
+            writer = _Writer(table, store, pl.scale, bar, quiet, stop)
+            try:
+                for model in pl.models:
+                    for fixed in pl.rows():
+                        todo = [v for v in pl.values[pl.along]
+                                if point_key(model, pl.point(model, fixed, v)) not in done]
+                        if not todo:
+                            continue
+                        kwargs = {name: v for name, v in fixed.items() if name != pl.along}
+                        t0 = time.perf_counter()
+                        sweep = continuation(todo, vary=pl.along, b_over_k=pl.b_over_k,
+                                             model=model, solver=solvers[model],
+                                             on_solution=writer, **kwargs)
+                        label = " ".join(f"{name}={v:g}" for name, v in kwargs.items()
+                                         if name in pl.across)
+                        timing[(model, label)] = time.perf_counter() - t0
+                        for line in sweep.log:
+                            bar.write(f"[{model}] {line}")
+            finally:
+                table.close()
+                store.close()
+        if figures:
+            make_figures(out, pl, solvers["xec"])
+    return {"timing": timing, "failed": writer.failed, "written": writer.written}
+
+
+@command(PROG)
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
         pl = plan(args)
-        if args.resume and os.path.exists(os.path.join(args.out, "sweep.csv")):
-            _done_keys(os.path.join(args.out, "sweep.csv"),
-                       ROW_FIELDS + (SI_FIELDS if pl.scale is not None else ()))
     except ValueError as err:
         return usage_error(PROG, err)
     for note in pl.notes:
         print(f"{PROG}: note: {note}", file=sys.stderr)
     t0 = time.perf_counter()
-    result = run_sweep(pl, args.out, resume=args.resume, figures=not args.no_figures,
-                       quiet=args.quiet)
+    with interruptible(PROG) as stop:
+        result = run_sweep(pl, args.out, resume=args.resume, figures=not args.no_figures,
+                           quiet=args.quiet, stop=stop)
     total = time.perf_counter() - t0
     for (model, label), seconds in result["timing"].items():
         print(f"{model}{' ' + label if label else ''}: {seconds:.2f} s", file=sys.stderr)

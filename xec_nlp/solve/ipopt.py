@@ -70,6 +70,23 @@ def one_solve_at_a_time(solve):
     return serialised
 
 
+def check_options(user: dict, what: str = "IPOPT option") -> None:
+    """ValueError naming the first of ``user``'s IPOPT options that IPOPT refuses (an
+    unknown name, a value of the wrong type or outside its range), found by building a
+    one-variable ``nlpsol`` with each (a millisecond each; CasADi would only say so when
+    the model's own solver is built, as a RuntimeError)."""
+    x = ca.SX.sym("x")
+    for key, value in merged_options({}, user).items():
+        try:
+            ca.nlpsol("xec_nlp_option_check", "ipopt", {"x": x, "f": x * x},
+                      {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", key: value}})
+        except RuntimeError as err:
+            lines = [line.split(": ", 1)[-1] for line in str(err).splitlines() if line.strip()]
+            reason = lines[-1] if lines else "refused"
+            raise ValueError(f"{what} {key} = {value!r}: {reason} (IPOPT's options: "
+                             "https://coin-or.github.io/Ipopt/OPTIONS.html)") from None
+
+
 def merged_options(base: dict, user: dict) -> dict:
     """``base`` updated by ``user`` (keys may carry CasADi's ``ipopt.`` prefix)."""
     opts = dict(base)
@@ -141,7 +158,12 @@ class CompiledNLP:
         for name, value in (("x0", x0), ("p", p), ("lbx", lbx), ("ubx", ubx), ("lbg", nlp.lbg),
                             ("ubg", nlp.ubg), ("lam_g0", lam_g0), ("lam_x0", lam_x0)):
             args[name][:] = 0.0 if value is None else np.ravel(value)
-        evaluate()
+        try:
+            evaluate()
+        except SystemError as err:      # Ctrl-C inside CasADi surfaces as a SystemError
+            if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+                raise KeyboardInterrupt from None
+            raise
         stats = buffer.stats()
         out = {key: res[key].copy() for key in ("x", "lam_g", "lam_x")}
         out["f"] = float(res["f"][0])

@@ -1,0 +1,263 @@
+"""Nothing lost, nothing wrong: outputs torn at random offsets, two writers on one folder,
+resumes with other options, Ctrl-C.  After each: the exact result of an uninterrupted
+run, or a refusal naming the file (exit 2), never a silently wrong row or profile."""
+import csv
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import xec_nlp
+from xec_nlp.cli import sweep_main
+from xec_nlp.records import FolderBusy, FolderLock, OutputError, Table
+
+ARGS = ["--nk", "6", "--kmin", "0.5", "--kmax", "20", "--n", "40", "--model", "xec",
+        "--no-figures", "--quiet"]
+NUMBERS = ("k", "w", "b", "h", "R", "a", "contact_radius", "foot_volume", "energy")
+
+
+def rows(folder):
+    with open(os.path.join(folder, "sweep.csv"), newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "full"
+    assert sweep_main(ARGS + ["--out", str(out)]) == 0
+    return out
+
+
+def same_as(baseline, folder):
+    """The folder's sweep equals the uninterrupted one: the same points once each, the
+    same solutions (to the solver's tolerance: a resumed walk starts elsewhere), each
+    stored profile its row's."""
+    want = {float(r["k"]): r for r in rows(baseline)}
+    got = rows(folder)
+    assert sorted(float(r["k"]) for r in got) == sorted(want)
+    for r in got:
+        ref = want[float(r["k"])]
+        for name in NUMBERS:
+            assert float(r[name]) == pytest.approx(float(ref[name]), rel=1e-7, abs=1e-9), name
+    profiles = xec_nlp.load_profiles(folder)
+    reference = xec_nlp.load_profiles(baseline)
+    assert set(profiles) == set(reference)
+    for key, prof in profiles.items():
+        assert np.all(np.isfinite(prof)) and prof.shape == reference[key].shape
+        assert np.allclose(prof, reference[key], atol=1e-6), key
+
+
+def copy(baseline, tmp_path, name="run"):
+    out = tmp_path / name
+    shutil.copytree(baseline, out)
+    return out
+
+
+def torn(path, rng, within_last=1):
+    """Cut a file at a random byte inside its last ``within_last`` lines (not at a line end)."""
+    data = open(path, "rb").read()
+    ends = [i for i, b in enumerate(data) if b == ord("\n")]
+    start = ends[-1 - within_last] + 1
+    cut = int(rng.integers(start + 1, ends[-1]))      # strictly inside a line
+    with open(path, "r+b") as fh:
+        fh.truncate(cut)
+    return data[:cut]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_torn_last_row_is_dropped_and_redone(baseline, tmp_path, seed):
+    out = copy(baseline, tmp_path)
+    torn(out / "sweep.csv", np.random.default_rng(seed))
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 0
+    same_as(baseline, out)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_crash_while_indexing_a_profile_resumes_exactly(baseline, tmp_path, seed):
+    """Killed while the last point's index row was written: that point's CSV row is not
+    there either (the row comes last); the half index row and the profile go."""
+    out = copy(baseline, tmp_path)
+    torn(out / "profiles_index.csv", np.random.default_rng(seed))
+    lines = open(out / "sweep.csv").read().splitlines(keepends=True)
+    open(out / "sweep.csv", "w").write("".join(lines[:-1]))
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 0
+    same_as(baseline, out)
+
+
+def test_a_profile_written_but_not_indexed_is_cut_off(baseline, tmp_path):
+    out = copy(baseline, tmp_path)
+    with open(out / "profiles.f8", "ab") as fh:     # a profile half written, not indexed
+        fh.write(np.arange(37.0).tobytes())
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 0
+    same_as(baseline, out)
+
+
+@pytest.mark.parametrize("damage, words", [
+    ("data short", "truncated"),
+    ("data gone", "profiles.f8 is missing"),
+    ("index empty", "index was lost"),
+    ("index gone", "index was lost"),
+    ("index row lost", "have no profile"),
+    ("middle row", "line 3"),
+    ("header", "other columns"),
+])
+def test_damage_beyond_a_torn_tail_is_refused_naming_the_file(baseline, tmp_path, capsys,
+                                                             damage, words):
+    out = copy(baseline, tmp_path)
+    before = {name: open(out / name, "rb").read() for name in
+              ("sweep.csv", "profiles.f8", "profiles_index.csv")}
+    if damage == "data short":
+        with open(out / "profiles.f8", "r+b") as fh:
+            fh.truncate(os.path.getsize(out / "profiles.f8") - 800)
+    elif damage == "data gone":
+        os.remove(out / "profiles.f8")
+    elif damage == "index empty":
+        open(out / "profiles_index.csv", "w").close()
+    elif damage == "index gone":
+        os.remove(out / "profiles_index.csv")
+    elif damage == "index row lost":
+        lines = open(out / "profiles_index.csv").read().splitlines(keepends=True)
+        open(out / "profiles_index.csv", "w").write("".join(lines[:-1]))
+    elif damage == "middle row":
+        lines = open(out / "sweep.csv").read().splitlines(keepends=True)
+        lines[2] = lines[2][: len(lines[2]) // 2] + "\n"
+        open(out / "sweep.csv", "w").write("".join(lines))
+    elif damage == "header":
+        text = open(out / "sweep.csv").read()
+        open(out / "sweep.csv", "w").write(text.replace("contact_radius", "contact", 1))
+    kept = {name: open(out / name, "rb").read() for name in before if (out / name).exists()}
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert words in err and "xec-sweep:" in err and len(err.splitlines()) == 1, err
+    for name, data in kept.items():                # a refusal writes nothing
+        assert open(out / name, "rb").read() == data, name
+
+
+def test_an_empty_csv_left_by_a_kill_before_the_header(tmp_path, baseline):
+    out = tmp_path / "fresh"
+    out.mkdir()
+    open(out / "sweep.csv", "w").close()
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 0
+    same_as(baseline, out)
+
+
+@pytest.mark.parametrize("option, value", [("--n", "41"), ("--elastic", "sneddon"),
+                                           ("--method", "meniscus")])
+def test_resume_with_other_options_is_refused(baseline, tmp_path, capsys, option, value):
+    out = copy(baseline, tmp_path)
+    args = list(ARGS)
+    if option in args:
+        args[args.index(option) + 1] = value
+    else:
+        args += [option, value]
+    assert sweep_main(args + ["--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert "other options" in err or option in err
+    same_as(baseline, out)                        # nothing was changed
+
+
+def test_output_paths_that_cannot_be_used_are_refused(tmp_path, capsys):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    folder_csv = tmp_path / "csv_is_folder"
+    (folder_csv / "sweep.csv").mkdir(parents=True)
+    locked = tmp_path / "ro"
+    locked.mkdir()
+    os.chmod(locked, 0o500)
+    cases = [(str(a_file), "is a file"), ("", "is empty"),
+             (str(folder_csv), "is a folder, not a CSV file")]
+    if os.geteuid() != 0:                         # root writes anywhere
+        cases.append((str(locked / "sub"), "cannot be written"))
+    for out, words in cases:
+        assert sweep_main(ARGS + ["--out", out]) == 2, out
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err, (out, err)
+
+
+def test_a_folder_lock_is_exclusive_and_says_who_holds_it(tmp_path):
+    with FolderLock(tmp_path, "xec-sweep"):
+        with pytest.raises(FolderBusy, match=f"pid {os.getpid()}"):
+            FolderLock(tmp_path, "xec-sweep")
+    FolderLock(tmp_path, "again").release()       # released: free again
+
+
+def _start_sweep(out, extra=()):
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    return subprocess.Popen([sys.executable, "-m", "xec_nlp.cli.sweep", "--nk", "40", "--n", "200",
+                             "--model", "xec", "--no-figures", "--out", str(out), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _wait_for_rows(out, count, proc, timeout=120):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if (out / "sweep.csv").exists() and len(open(out / "sweep.csv").readlines()) > count:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError("the sweep wrote no rows")
+
+
+def test_two_sweeps_on_one_folder_the_second_is_refused(tmp_path, capsys):
+    out = tmp_path / "shared"
+    first = _start_sweep(out)
+    try:
+        _wait_for_rows(out, 2, first)
+        assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 2
+        assert "in use by pid" in capsys.readouterr().err
+        assert sweep_main(ARGS + ["--out", str(out)]) == 2
+    finally:
+        stdout, stderr = first.communicate(timeout=300)
+    assert first.returncode == 0, stderr
+    got = rows(out)
+    keys = [float(r["k"]) for r in got]
+    assert len(got) == 40 and len(set(keys)) == 40
+    assert len(xec_nlp.load_profiles(out)) == 40
+
+
+def test_ctrl_c_stops_between_points_with_exit_130_and_resume_completes(tmp_path):
+    out = tmp_path / "interrupted"
+    proc = _start_sweep(out)
+    _wait_for_rows(out, 4, proc)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "SystemError" not in stderr
+    assert "stopped by Ctrl-C" in stderr
+    first = rows(out)
+    assert 4 <= len(first) < 40
+    table = Table(out / "sweep.csv", list(first[0]), resume=True)   # whole rows only
+    assert table.dropped == 0 and len(table.rows) == len(first)
+    table.close()
+    again = _start_sweep(out, ["--resume"])
+    stdout, stderr = again.communicate(timeout=300)
+    assert again.returncode == 0, stderr
+    got = rows(out)
+    assert len(got) == 40 and len({float(r["k"]) for r in got}) == 40
+    profiles = xec_nlp.load_profiles(out)
+    assert len(profiles) == 40
+    for r in got:                                 # each stored profile is its row's solution
+        key = xec_nlp.store.profile_key("xec", *(float(r[x]) for x in ("k", "w", "s", "b")))
+        assert profiles[key][-1, 1] == pytest.approx(float(r["h"]), rel=1e-12)
+
+
+def test_table_writes_one_line_per_row_and_drops_only_a_torn_tail(tmp_path):
+    path = tmp_path / "t.csv"
+    with Table(path, ("a", "note")) as t:
+        t.append({"a": np.float64(0.5), "note": "two\nlines"})
+        t.append({"a": 2, "note": "ok"})
+    text = path.read_text()
+    assert text == "a,note\n0.5,two / lines\n2,ok\n"
+    with open(path, "a") as fh:
+        fh.write("3,half")
+    t = Table(path, ("a", "note"), resume=True)
+    assert t.dropped == 1 and [r["a"] for r in t.rows] == ["0.5", "2"]
+    t.close()
+    assert path.read_text() == "a,note\n0.5,two / lines\n2,ok\n"
+    with pytest.raises(OutputError, match="other columns"):
+        Table(path, ("a", "b"), resume=True)
