@@ -60,7 +60,7 @@ def test_solution_in_physical_units():
 
 
 def test_mesh_size_is_validated():
-    with pytest.raises(ValueError, match="n >= 8"):
+    with pytest.raises(ValueError, match=r"n = 4 must be a whole number in 8 \.\. 10000"):
         xec_nlp.XECModel(n=4)
     with pytest.raises(ValueError, match="whole number"):
         xec_nlp.XECModel(n=100.5)

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..model.params import Params
+from ..model.params import Params, real_number
 from ..model.solution import ROW_FIELDS, Solution
 from ..solve.api import cached_meniscus_model, cached_tea_model, cached_xec_model
 from ..solve.tea_model import TEAModel
@@ -79,7 +79,8 @@ class _Axis:
         return math.log(v) if self.log else float(v)
 
     def mid(self, a, b):
-        return math.sqrt(a * b) if self.log else 0.5 * (a + b)
+        """The point half-way in the walk's coordinate (in logs: no overflow of a * b)."""
+        return math.exp(0.5 * (math.log(a) + math.log(b))) if self.log else 0.5 * a + 0.5 * b
 
 
 def _start_index(values: np.ndarray, start, axis: _Axis) -> int:
@@ -184,7 +185,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         raise ValueError(f"vary = {vary!r} must be one of {tuple(VARIABLES)}")
     if model == "tea" and vary == "b":
         raise ValueError("the TEA model has no bulk modulus b: vary k, w or s")
-    values_in = [float(v) for v in values]
+    values_in = [real_number(f"values[{i}] ({vary})", v) for i, v in enumerate(values)]
     if not values_in:
         raise ValueError(f"no values of {vary} given: give at least one")
     arr = np.array(values_in)

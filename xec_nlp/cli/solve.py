@@ -12,6 +12,7 @@ import os
 import sys
 
 from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from .common import (EXIT_FAILED, EXIT_OK, Parser, add_elastic_option, add_physical_options,
                      finite, physical_scale, rigidity_from_young, usage_error)
 
@@ -114,8 +115,9 @@ def resolve(args):
         b = b_over_k_from_poisson(args.nu) * k
     else:
         b = DEFAULT_B_OVER_K * k
-    if args.n < 8:
-        raise ValueError(f"--n = {args.n} must be an integer >= 8 (XEC profile segments)")
+    if not 8 <= args.n <= MAX_SEGMENTS:
+        raise ValueError(f"--n = {args.n} must be an integer in 8 .. {MAX_SEGMENTS} (XEC profile "
+                         f"segments){MAX_SEGMENTS_WHY}")
     split = {}
     for dim, si, key in (("s_gel", "gamma_gel", "s_gel"), ("w_gel", "W_gel", "w_gel"),
                          ("s_gf", "gamma_gf", "s_gf")):

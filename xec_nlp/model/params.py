@@ -25,16 +25,24 @@ is the figures' ``b = 3 k``.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
+
+import numpy as np
 
 DEFAULT_B_OVER_K = 3.0
 
 
-def _finite(name: str, value, allow_inf: bool = False) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+def real_number(name: str, value, allow_inf: bool = False) -> float:
+    """``value`` as a float when it is a real number (int, float, a NumPy scalar; not a
+    bool, not a string), not NaN, and finite unless ``allow_inf`` (then ``+inf`` is
+    allowed); else a ValueError naming ``name``."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r} "
+                         f"({type(value).__name__})")
+    value = float(value)
     if math.isnan(value):
         raise ValueError(f"{name} is NaN; it must be a real number")
     if math.isinf(value) and not (allow_inf and value > 0):
@@ -42,21 +50,26 @@ def _finite(name: str, value, allow_inf: bool = False) -> float:
     return value
 
 
-def whole_number(name: str, value, minimum: int) -> int:
-    """``value`` as an int when it is a whole number >= ``minimum`` (10.0 is 10, 10.5 is
-    not), else a ValueError naming it."""
+
+def whole_number(name: str, value, minimum: int, maximum: int | None = None, why: str = "") -> int:
+    """``value`` as an int when it is a whole number in ``[minimum, maximum]`` (10.0 is
+    10; 10.5, True and "10" are not), else a ValueError naming it and the range
+    (``why``: a reason for the maximum, appended)."""
     try:
-        ok = int(value) == value and value >= minimum
+        ok = (isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+              and int(value) == value and value >= minimum
+              and (maximum is None or value <= maximum))
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} = {value!r} must be a whole number >= {minimum}")
+        span = f">= {minimum}" if maximum is None else f"in {minimum} .. {maximum}"
+        raise ValueError(f"{name} = {value!r} must be a whole number {span}{why}")
     return int(value)
 
 
 def b_over_k_from_poisson(nu: float) -> float:
     """Ratio ``b / k = (1 - nu^2) / (4 (1 - 2 nu))`` of the paper, for ``-1 < nu < 0.5``."""
-    nu = _finite("nu", nu)
+    nu = real_number("nu", nu)
     if not -1.0 < nu < 0.5:
         raise ValueError(f"Poisson ratio nu = {nu} must lie in (-1, 0.5); nu -> 0.5 means b = inf")
     return (1.0 - nu**2) / (4.0 * (1.0 - 2.0 * nu))
@@ -64,10 +77,10 @@ def b_over_k_from_poisson(nu: float) -> float:
 
 def rigidity_from_young(E: float, nu: float) -> float:
     """Rigidity ``K = 4 E / (3 (1 - nu^2))`` [Pa] from Young's modulus [Pa] and ``|nu| < 1``."""
-    nu = _finite("nu", nu)
+    nu = real_number("nu", nu)
     if not -1.0 < nu < 1.0:
         raise ValueError(f"Poisson ratio nu = {nu} must lie in (-1, 1) for K = 4E / (3 (1 - nu^2))")
-    return 4.0 * _finite("E", E) / (3.0 * (1.0 - nu**2))
+    return 4.0 * real_number("E", E) / (3.0 * (1.0 - nu**2))
 
 
 @dataclass(frozen=True)
@@ -105,13 +118,13 @@ class Params:
     s_gf: float = 0.0
 
     def __post_init__(self):
-        k = _finite("k", self.k)
+        k = real_number("k", self.k)
         if k <= 0:
             raise ValueError(f"rigidity k = {k} must be > 0 (valid range 0 < k < inf)")
-        s = _finite("s", self.s)
+        s = real_number("s", self.s)
         if s <= 0:
             raise ValueError(f"surface tension s = {s} must be > 0")
-        w = _finite("w", self.w)
+        w = real_number("w", self.w)
         if w <= 0:
             raise ValueError(f"adhesion w = {w} must be > 0 (valid range 0 < w < 2 s = {2 * s})")
         if w >= 2 * s:
@@ -120,16 +133,19 @@ class Params:
                 "wets completely (cos(theta) = w/s - 1 >= 1) and spreads without bound, "
                 "so there is no equilibrium"
             )
-        b = DEFAULT_B_OVER_K * k if self.b is None else _finite("b", self.b, allow_inf=True)
+        b = DEFAULT_B_OVER_K * k if self.b is None else real_number("b", self.b, allow_inf=True)
+        if self.b is None and math.isinf(b):
+            raise ValueError(f"b = {DEFAULT_B_OVER_K:g} k overflows at k = {k:g}: give b yourself "
+                             "(b = inf for an incompressible network)")
         if b < 0:
             raise ValueError(f"bulk modulus b = {b} must be >= 0 (inf allowed: no foot)")
         object.__setattr__(self, "k", k)
         object.__setattr__(self, "w", w)
         object.__setattr__(self, "s", s)
         object.__setattr__(self, "b", b)
-        s_gel = s if self.s_gel is None else _finite("s_gel", self.s_gel)
-        w_gel = w if self.w_gel is None else _finite("w_gel", self.w_gel)
-        s_gf = 0.0 if self.s_gf is None else _finite("s_gf", self.s_gf)
+        s_gel = s if self.s_gel is None else real_number("s_gel", self.s_gel)
+        w_gel = w if self.w_gel is None else real_number("w_gel", self.w_gel)
+        s_gf = 0.0 if self.s_gf is None else real_number("s_gf", self.s_gf)
         if s_gel <= 0:
             raise ValueError(f"gel surface tension s_gel = {s_gel} must be > 0")
         if w_gel <= 0 or w_gel >= 2 * s_gel:
@@ -194,9 +210,9 @@ class Params:
             Gel surface tension, gel work of adhesion and gel-fluid tension [N/m]
             (default: ``gamma``, ``W`` and 0).
         """
-        R0 = _finite("R0", R0)
-        gamma = _finite("gamma", gamma)
-        W = _finite("W", W)
+        R0 = real_number("R0", R0)
+        gamma = real_number("gamma", gamma)
+        W = real_number("W", W)
         for name, v in (("R0", R0), ("gamma", gamma), ("W", W)):
             if v <= 0:
                 raise ValueError(f"{name} = {v} must be > 0")
@@ -205,20 +221,20 @@ class Params:
         if E is not None:
             if nu is None:
                 raise ValueError("E needs nu: K = 4 E / (3 (1 - nu^2))")
-            E = _finite("E", E)
+            E = real_number("E", E)
             if E <= 0:
                 raise ValueError(f"E = {E} must be > 0")
             K = rigidity_from_young(E, nu)
-        K = _finite("K", K)
+        K = real_number("K", K)
         if K <= 0:
             raise ValueError(f"K = {K} must be > 0")
         if B is None:
             B = K * (b_over_k_from_poisson(nu) if nu is not None else DEFAULT_B_OVER_K)
         kappa = gamma / R0
-        return cls(k=K / kappa, w=W / gamma, s=1.0, b=_finite("B", B, allow_inf=True) / kappa,
-                   s_gel=None if gamma_gel is None else _finite("gamma_gel", gamma_gel) / gamma,
-                   w_gel=None if W_gel is None else _finite("W_gel", W_gel) / gamma,
-                   s_gf=_finite("gamma_gf", gamma_gf) / gamma)
+        return cls(k=K / kappa, w=W / gamma, s=1.0, b=real_number("B", B, allow_inf=True) / kappa,
+                   s_gel=None if gamma_gel is None else real_number("gamma_gel", gamma_gel) / gamma,
+                   w_gel=None if W_gel is None else real_number("W_gel", W_gel) / gamma,
+                   s_gf=real_number("gamma_gf", gamma_gf) / gamma)
 
 
 @dataclass(frozen=True)
@@ -234,7 +250,7 @@ class Units:
 
     def __post_init__(self):
         for name in ("R0", "gamma"):
-            v = _finite(name, getattr(self, name))
+            v = real_number(name, getattr(self, name))
             if v <= 0:
                 raise ValueError(f"{name} = {v} must be > 0")
 

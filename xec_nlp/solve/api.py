@@ -14,8 +14,9 @@ import threading
 from ..model.params import Params, whole_number
 from ..model.solution import Solution
 from ..model.terms import HERTZ
-from ..transcribe.nlp import MIN_SEGMENTS
+from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS
 from .meniscus_model import MeniscusModel
+from .outcome import check_warm_start
 from .tea_model import TEAModel
 from .xec_model import XECModel
 
@@ -28,7 +29,8 @@ def _cached_meniscus(n, options_items, thread):
 def cached_meniscus_model(n=100, **options) -> MeniscusModel:
     """The meniscus model ``solve_xec(method="meniscus")`` uses (one per thread, as
     :func:`cached_xec_model`)."""
-    return _cached_meniscus(int(n), tuple(sorted(options.items())), threading.get_ident())
+    return _cached_meniscus(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY),
+                            tuple(sorted(options.items())), threading.get_ident())
 
 
 # Cached per thread too: CasADi's solver objects must not run in two threads
@@ -46,13 +48,13 @@ def _cached_tea(n_profile, elastic, thread):
 def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
     """The XEC model :func:`solve_xec` uses for this mesh and these options
     (built once per thread and reused)."""
-    return _cached_xec(whole_number("n", n, MIN_SEGMENTS), float(grading),
+    return _cached_xec(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY), float(grading),
                        tuple(sorted(options.items())), threading.get_ident())
 
 
 def cached_tea_model(n_profile=200, elastic=None) -> "TEAModel":
     """The TEA model :func:`solve_tea` uses (built once per thread and reused)."""
-    return _cached_tea(whole_number("n_profile", n_profile, 2), _law(elastic), threading.get_ident())
+    return _cached_tea(whole_number("n_profile", n_profile, 2, MAX_SEGMENTS, MAX_SEGMENTS_WHY), _law(elastic), threading.get_ident())
 
 
 def _law(elastic):
@@ -110,6 +112,7 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
         ``(n, grading, method, options)``, so repeated calls do not rebuild.
     """
     params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+    check_warm_start(warm_start)
     if _law(elastic) is not None:
         options = {**options, "elastic": elastic}   # part of the cached model's key
     if params.split:

@@ -15,8 +15,18 @@ Its derivative factors as ``U'(h) = -A'(h) F(h)`` with ``-A' > 0`` and
 ``q`` increases with ``h`` and ``A`` decreases, so ``F`` is strictly
 increasing: the minimiser is the unique root of ``F`` on ``(0, 2)``.  It lies
 above the Young–Dupré height ``h_YD`` where ``q = -w / s`` (the ``k -> 0``
-limit, ``F(h_YD) <= 0``) and below ``h = 2`` (``F(2) = pi w > 0``), and is found
-by Newton's method safeguarded by bisection on that bracket.  The multipliers
+limit, ``F(h_YD) <= 0``) and below ``h = 2`` (``F(2) = pi w > 0``).
+
+A stiff sphere's cap is nearly the whole sphere, ``h -> 2``, where ``A`` is the
+difference of two nearly equal numbers: at ``k = 1e30`` every digit of
+``8/(3h) - h^2/3`` is rounding, and the energy came out positive.  So the root is
+sought in the cap's volume deficit ``u = 8 - h^3 = 3 h A`` instead, in which
+``h = (8 - u)^(1/3)``, ``A = u / (3h)``, ``q = -u / (12 - u)`` and the surface
+excess ``2Rh + A - 4 = eps^2 (6 - eps) / (3h)`` with ``eps = 2 - h = u / (4 + 2h + h^2)``
+are all computed without cancellation.  ``F`` decreases in ``u``, from ``pi w``
+at ``u = 0`` to ``<= 0`` at the Young-Dupré ``u = 12 r / (1 + r)``, ``r = w / s``;
+Newton's method in ``log u`` (safeguarded by bisection on that bracket) finds it
+from JKR's estimate to full relative precision, at ``k = 1e300`` as at ``k = 1e-12``.  The multipliers
 of the NLP's two constraints follow from its stationarity conditions, so the
 Solution can warm-start or feed the landscape queries like an IPOPT one.
 :func:`nlp_start` is the global start of the three-variable NLP, which the
@@ -37,41 +47,62 @@ from ..model.solution import Solution
 PI = math.pi
 
 
-def _F(h, k, w, s):
-    """``F(h)`` and ``F'(h)`` (see the module docstring)."""
-    h3 = h * h * h
-    A = max(8.0 / (3.0 * h) - h * h / 3.0, 0.0)
-    sqA = math.sqrt(A)
-    minus_dA = 8.0 / (3.0 * h * h) + 2.0 * h / 3.0
-    F = PI * w + PI * s * (h3 - 8.0) / (h3 + 4.0) - k / 6.0 * A * sqA
-    dF = PI * s * 36.0 * h * h / (h3 + 4.0) ** 2 + 0.25 * k * sqA * minus_dA
-    return F, dF
-
-
 def young_dupre_height(w, s=1.0) -> float:
     """Cap height of the free drop of volume ``4 pi / 3`` at Young's angle (``k -> 0``)."""
     r = w / s
     return ((8.0 - 4.0 * r) / (1.0 + r)) ** (1.0 / 3.0)
 
 
-def cap_height(k, w, s=1.0, max_iter=200):
-    """The TEA cap height ``h`` (unique root of ``F``) and the iterations spent."""
-    lo, hi = young_dupre_height(w, s), 2.0
-    h = 0.5 * (lo + hi)
+def _G(t, k, w, s):
+    """``F`` at ``u = e^t`` and its derivative in ``t`` (see the module docstring)."""
+    u = math.exp(t)
+    h = (8.0 - u) ** (1.0 / 3.0)
+    A = u / (3.0 * h)
+    sqA = math.sqrt(A)
+    F = PI * w - PI * s * u / (12.0 - u) - k / 6.0 * A * sqA
+    dF_du = -12.0 * PI * s / (12.0 - u) ** 2 - 0.25 * k * sqA * (1.0 / (3.0 * h) + u / (9.0 * h**4))
+    return F, u * dF_du
+
+
+def cap_deficit(k, w, s=1.0, max_iter=200):
+    """The root ``u = 8 - h^3 = 3 h a^2`` of the TEA cap (see the module docstring) and
+    the iterations spent: Newton's method in ``log u``, safeguarded by bisection, to a
+    relative 1e-8, then Newton steps in ``u`` to rounding."""
+    r = w / s
+    hi = math.log(12.0 * r / (1.0 + r))          # the Young-Dupre drop: F <= 0 there
+    # JKR's contact (u = 3 h a^2 ~ 6 a^2, a^3 = 6 pi w / k) as the first guess
+    t = min(hi, math.log(6.0 * (6.0 * PI * w / k) ** (2.0 / 3.0)))
+    lo = t
+    for _ in range(200):                         # a lower end with F > 0 (F -> pi w as u -> 0)
+        if _G(lo, k, w, s)[0] > 0.0:
+            break
+        lo -= 2.0
     for it in range(1, max_iter + 1):
-        F, dF = _F(h, k, w, s)
+        F, dF = _G(t, k, w, s)
         if F > 0.0:
-            hi = h
+            lo = t
         else:
-            lo = h
+            hi = t
         step = F / dF
-        # Newton converges quadratically: once a step is below 1e-13 h the error
-        # is at rounding level (F itself is only known to a few ulps)
-        if abs(step) <= 1e-13 * h or hi - lo <= 4e-16 * hi:
-            return h - step, it
-        new = h - step
-        h = new if lo < new < hi else 0.5 * (lo + hi)   # left the bracket: bisect
-    return h, max_iter
+        if abs(step) <= 1e-8 or hi - lo <= 1e-15 * max(1.0, abs(t)):
+            break
+        new = t - step
+        t = new if lo < new < hi else 0.5 * (lo + hi)   # left the bracket: bisect
+    # polish in u itself (the spacing of doubles near t = log u ~ -460 is 6e-14 in u/u)
+    u = math.exp(t - step)
+    for polish in range(1, 4):
+        F, dF = _G(math.log(u), k, w, s)
+        step = F / dF * u                              # dF is dF/dt = u dF/du
+        u -= step
+        if abs(step) <= 1e-15 * u:
+            break
+    return u, it + polish
+
+
+def cap_height(k, w, s=1.0, max_iter=200):
+    """The TEA cap height ``h = (8 - u)^(1/3)`` (:func:`cap_deficit`) and the iterations spent."""
+    u, iterations = cap_deficit(k, w, s, max_iter)
+    return (8.0 - u) ** (1.0 / 3.0), iterations
 
 
 def energy_on_manifold(h, k, w, s=1.0):
@@ -112,16 +143,18 @@ def _start_grid(nlp):
 def solve_manifold(params: Params, n_profile: int, t0: float, clock) -> Solution:
     """The TEA Solution at ``params`` (``b`` ignored), as the IPOPT path reports it."""
     k, w, s = params.k, params.w, params.s
-    h, iterations = cap_height(k, w, s)
+    u, iterations = cap_deficit(k, w, s)
+    h = (8.0 - u) ** (1.0 / 3.0)
     R = 4.0 / (3.0 * h * h) + h / 3.0
-    a_sq = max(2.0 * R * h - h * h, 0.0)
+    a_sq = u / (3.0 * h)                 # = 2 R h - h^2, without its cancellation near h = 2
     a = math.sqrt(a_sq)
-    terms = {"hertz": k / 15.0 * a_sq * a_sq * a, "bulk": 0.0,
-             "surface": s * (2.0 * PI * R * h + PI * a_sq - SPHERE_AREA),
+    eps = u / (4.0 + 2.0 * h + h * h)    # = 2 - h
+    terms = {"hertz": k * a_sq * a / 15.0 * a_sq, "bulk": 0.0,   # k a^3 first: no underflow
+             "surface": s * PI * eps * eps * (6.0 - eps) / (3.0 * h),   # 2Rh + a^2 - 4, exactly
              "adhesion": -w * PI * a_sq}
     # multipliers of g = (cap volume / sphere volume - 1, a^2 - (2 R h - h^2)), from
     # d/da and d/dR of the Lagrangian f + lam . g
-    lam_cap = -(k / 6.0 * a_sq * a + PI * s - PI * w)
+    lam_cap = -(k * a_sq * a / 6.0 + PI * s - PI * w)
     lam_volume = 8.0 / (3.0 * h) * (lam_cap - PI * s)
     macro = math.atan2(a, R - h)      # as geometry.macro_contact_angle
     energy = terms["hertz"] + terms["surface"] + terms["adhesion"]

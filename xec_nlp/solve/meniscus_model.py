@@ -23,8 +23,10 @@ from ..model.params import Params
 from ..model.solution import Solution
 from ..model.terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
 from ..transcribe import meniscus
-from .ipopt import COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, merged_options, one_solve_at_a_time
-from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
+from .ipopt import (COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options, merged_options,
+                    one_solve_at_a_time)
+from .outcome import check_warm_start, finish as _finish, param_vector as _param_vector
+from .outcome import solution as _solution
 from .tea_model import TEAModel
 from .xec_model import XECModel
 
@@ -79,6 +81,7 @@ class MeniscusModel:
         if self.split and terms is None:
             terms = SPLIT_TERMS
         self.terms = model_terms(terms, elastic)
+        check_options(options)
         self.options = options
         # the start is the plain model (no split surfaces: a full profile cannot split them)
         unsplit = {SPLIT_SURFACE: SURFACE, SPLIT_ADHESION: ADHESION}
@@ -178,6 +181,7 @@ class MeniscusModel:
         named in ``notes``.
         """
         params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+        check_warm_start(warm_start)
         if params.incompressible:
             raise ValueError("b = inf: no foot, nothing to mesh; use solve_tea or XECModel")
         if params.split and not self.split:

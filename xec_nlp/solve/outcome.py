@@ -82,9 +82,24 @@ def laplace_pressure(nlp, lam_g) -> float:
     return float(lam_g[nlp.g_blocks["dv"]][0]) / SPHERE_VOLUME
 
 
+def check_warm_start(warm_start) -> None:
+    """TypeError unless ``warm_start`` is a :class:`~xec_nlp.model.solution.Solution` or None."""
+    if warm_start is not None and not isinstance(warm_start, Solution):
+        raise TypeError(f"warm_start must be a Solution of an earlier solve (or None), got "
+                        f"{type(warm_start).__name__} {warm_start!r:.60}")
+
+
 def param_vector(nlp, params: Params) -> list:
     """``p`` of ``nlp``: the values of ``params`` in the order of its parameter names."""
     return [getattr(params, name) for name in nlp.param_names]
+
+
+def above_the_sphere(sol: Solution) -> bool:
+    """True when ``U > 0`` beyond rounding: the undeformed sphere touching the glass at
+    one point (``a = 0``, no foot) has ``U = 0`` and is always admissible, so no
+    minimum lies above it; a solve that reports one has lost its digits."""
+    scale = sum(abs(v) for v in sol.terms.values())
+    return bool(sol.energy > 1e-12 * max(scale, 1e-300))
 
 
 #: A gel that has expelled more than this fraction of its volume into the foot is
@@ -112,8 +127,14 @@ def _unchecked(sol) -> list:
 def finish(sol: Solution, raise_on_failure: bool) -> Solution:
     """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure``; a
     collapsed gel (:data:`COLLAPSED_FOOT`) and parameters outside :data:`CHECKED`
-    get a note."""
+    get a note; an energy above the undeformed sphere's is a failure
+    (:func:`above_the_sphere`)."""
     sol.notes.extend(_unchecked(sol))
+    if sol.success and above_the_sphere(sol):
+        sol.success, sol.status = False, "Energy_Above_Undeformed_Sphere"
+        sol.notes.append(f"U = {sol.energy:.6g} > 0: above the undeformed sphere touching the "
+                         "glass at one point (U = 0), so this is no minimum; the solve lost "
+                         "precision (parameters far outside the checked range?)")
     if sol.foot_volume > COLLAPSED_FOOT * SPHERE_VOLUME:
         sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
                          "volume: a collapsed gel, far outside the small-deformation model (a "

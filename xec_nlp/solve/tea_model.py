@@ -16,8 +16,10 @@ from ..model.params import Params, whole_number
 from ..model.solution import Solution
 from ..model.terms import is_default, model_terms
 from ..transcribe.cap import tea_problem
+from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from . import manifold
-from .ipopt import COLD_OPTIONS, CompiledNLP, merged_options as _ipopt_options, one_solve_at_a_time
+from .ipopt import COLD_OPTIONS, CompiledNLP, check_options, one_solve_at_a_time
+from .ipopt import merged_options as _ipopt_options
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
 
 
@@ -42,11 +44,12 @@ class TEAModel:
 
     def __init__(self, n_profile: int = 200, method: str = "manifold", *, terms=None,
                  elastic=None, **options):
-        self.n = whole_number("n_profile", n_profile, 1)
+        self.n = whole_number("n_profile", n_profile, 1, MAX_SEGMENTS, MAX_SEGMENTS_WHY)
         if method not in ("manifold", "ipopt"):
             raise ValueError(f"method = {method!r} must be 'manifold' or 'ipopt'")
         self.terms = model_terms(terms, elastic)
         self.method = method if is_default(self.terms) else "ipopt"
+        check_options(options)
         self.options = options
 
     @functools.cached_property
@@ -62,7 +65,8 @@ class TEAModel:
         """
         params = Params(k=k, w=w, s=s, b=math.inf)
         if fix is None and self.method == "manifold":
-            return manifold.solve_manifold(params, self.n, time.perf_counter(), time.perf_counter)
+            sol = manifold.solve_manifold(params, self.n, time.perf_counter(), time.perf_counter)
+            return _finish(sol, raise_on_failure)
         compiled = self.compiled  # build (once) outside the timed region
         t0 = time.perf_counter()
         x0 = manifold.nlp_start(compiled.nlp, _param_vector(compiled.nlp, params))

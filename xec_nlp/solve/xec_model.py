@@ -24,9 +24,9 @@ from ..model.terms import model_terms
 from ..transcribe import kernels, starts
 from ..transcribe.nlp import MIN_SEGMENTS, NLP
 from ..transcribe.profile import mesh_fractions, xec_layout, xec_problem
-from .ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, CompiledNLP
+from .ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options
 from .ipopt import merged_options as _ipopt_options, one_solve_at_a_time
-from .outcome import fold_text, folded
+from .outcome import check_warm_start, fold_text, folded
 from .outcome import finish as _finish, param_vector as _param_vector, solution as _solution
 from .tea_model import TEAModel
 
@@ -83,6 +83,8 @@ class XECModel:
         self.n = int(n)
         self.grading = float(grading)
         self.coarse_n = min(int(coarse_n), self.n)
+        check_options(options)
+        check_options(step_options or {}, "step option")
         self.options = options
         self.step_options = {**STEP_OPTIONS, **(step_options or {})}
         self.terms = model_terms(terms, elastic)
@@ -151,6 +153,7 @@ class XECModel:
         ``solve_xec(..., s_gel=...)`` or ``MeniscusModel(split=True)``).
         """
         params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+        check_warm_start(warm_start)
         if params.split:
             raise ValueError("the full-profile XECModel cannot split the gel's surface from the "
                              "fluid's: use solve_xec(..., s_gel=, w_gel=, s_gf=) or "

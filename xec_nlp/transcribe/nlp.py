@@ -24,6 +24,12 @@ from . import kernels
 
 #: the fewest profile segments a mesh may have
 MIN_SEGMENTS = 8
+#: the most: the memory and time of a model grow like n (about 60 kB and 3 ms a
+#: segment to build and solve; n = 20000 took 1.2 GB and 57 s), and n = 1600 is
+#: already within 1e-9 of the continuum (docs: accuracy)
+MAX_SEGMENTS = 10000
+MAX_SEGMENTS_WHY = (" (more segments cost memory and time in proportion and gain nothing: "
+                    "n = 1600 is within about 1e-9 of the continuum)")
 
 
 @dataclass(frozen=True)

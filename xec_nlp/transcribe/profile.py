@@ -55,7 +55,8 @@ import numpy as np
 from ..model import geometry
 from ..model.geometry import SPHERE_VOLUME
 from ..model.terms import assemble as _term_expressions, elastic_name, is_custom as _custom
-from .nlp import MIN_SEGMENTS, NLP, Layout, _blocks, _bounds
+from ..model.params import whole_number
+from .nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS, NLP, Layout, _blocks, _bounds
 
 
 XEC_CONSTRAINTS = ("volume", "foot", "cap", "segments", "exclusion", "monotone")
@@ -79,8 +80,7 @@ def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:
     contact line (the foot) shorter: ``f_i`` grows linearly from ``1`` to ``1 + g``
     (relative) from the contact line to the top.
     """
-    if int(n) != n or n < MIN_SEGMENTS:
-        raise ValueError(f"n = {n} profile segments: use a whole number n >= {MIN_SEGMENTS}")
+    whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY)
     if not (np.isfinite(grading) and 0.0 <= grading <= 20.0):
         raise ValueError(f"grading = {grading} must lie in [0, 20]")
     n = int(n)
