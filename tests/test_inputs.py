@@ -80,3 +80,100 @@ def test_continuation_over_huge_ranges_does_not_overflow():
     assert walk.all_succeeded and all(s.energy < 0 for s in walk)
     with pytest.raises(ValueError, match=r"values\[1\] \(k\) must be a real number"):
         xec_nlp.continuation([1.0, "2"])
+
+
+# --- measurement: edge points in any unit, density and strays; bad arguments ----------
+
+@pytest.fixture(scope="module")
+def small_library():
+    from xec_nlp.measure import library as lib_mod
+    return lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=60)
+
+
+@pytest.fixture(scope="module")
+def sphere_edge():
+    from xec_nlp.measure import synthetic as syn
+    sol = xec_nlp.solve_xec(3.0, 1.8, b=4.81 * 3.0, n=200)
+    return sol, syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=1)
+
+
+def test_a_fit_does_not_depend_on_the_length_unit(small_library, sphere_edge):
+    """In nanometre-scaled units the covariance had taken a pinv of an unscaled J^T J:
+    k's sigma came out 1e-20."""
+    _, (x, z) = sphere_edge
+    model = xec_nlp.XECModel(n=60)
+    fits = [xec_nlp.fit_profile(x * f, z * f, small_library, model=model) for f in (1.0, 1e-9, 1e6)]
+    for fit, f in zip(fits[1:], (1e-9, 1e6)):
+        assert fit.k == pytest.approx(fits[0].k, rel=1e-4)       # 1e-3 of its sigma
+        assert fit.k_std == pytest.approx(fits[0].k_std, rel=1e-3)
+        assert fit.w_std == pytest.approx(fits[0].w_std, rel=1e-3)
+        assert fit.R0 == pytest.approx(fits[0].R0 * f, rel=1e-5)
+        assert fit.R0_std == pytest.approx(fits[0].R0_std * f, rel=1e-3)
+
+
+def test_a_far_stray_point_is_dropped_not_read_as_the_scale(small_library, sphere_edge):
+    _, (x, z) = sphere_edge
+    model = xec_nlp.XECModel(n=60)
+    plain = xec_nlp.fit_profile(x, z, small_library, model=model)
+    strayed = xec_nlp.fit_profile(np.append(x, x.mean() + 1000.0), np.append(z, 3.0),
+                                  small_library, model=model)
+    assert strayed.k == pytest.approx(plain.k, rel=1e-6)
+    assert any("far from the edge" in w for w in strayed.warnings)
+
+
+def test_dense_and_huge_point_sets_are_thinned_to_what_the_fit_needs(small_library):
+    """41,666 points of a good edge had read as 'points fill an area'; 1e6 took 15 minutes
+    and 5 GB."""
+    import time
+
+    from xec_nlp.measure import synthetic as syn
+    sol = xec_nlp.solve_xec(3.0, 1.8, b=4.81 * 3.0, n=200)
+    model = xec_nlp.XECModel(n=60)
+    x, z = syn.sample_edge(sol.profile, 25.0, sphere_points=20000, glass_points=833, rng=1)
+    assert len(x) == 41666
+    dense = xec_nlp.fit_profile(x, z, small_library, model=model)
+    assert dense.k == pytest.approx(3.0, rel=0.05) and dense.w == pytest.approx(1.8, abs=0.01)
+    x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=3, points=1_000_000)
+    t0 = time.perf_counter()
+    huge = xec_nlp.fit_profile(x, z, small_library, model=model)
+    assert time.perf_counter() - t0 < 60        # seconds, not minutes (not a benchmark)
+    assert huge.n_points <= 4000
+    assert abs(huge.k - 3.0) < 3 * huge.k_std + 0.03 and abs(huge.w - 1.8) < 3 * huge.w_std + 0.005
+
+
+@pytest.mark.parametrize("kwargs, error, words", [
+    (dict(gamma=-1.0), ValueError, "gamma = -1 must be > 0"),
+    (dict(gamma=math.nan), ValueError, "gamma is NaN"),
+    (dict(length_unit=-1e-6), ValueError, "length_unit = -1e-06 must be > 0"),
+    (dict(length_unit=0), ValueError, "length_unit = 0 must be > 0"),
+    (dict(library="x"), TypeError, "library must be a ProfileLibrary"),
+])
+def test_fit_arguments_are_checked(sphere_edge, kwargs, error, words):
+    _, (x, z) = sphere_edge
+    with pytest.raises(error, match=words):
+        xec_nlp.fit_profile(x, z, **kwargs)
+
+
+def test_population_arguments_are_checked(small_library, sphere_edge):
+    _, (x, z) = sphere_edge
+    fit = xec_nlp.fit_profile(x, z, small_library, model=xec_nlp.XECModel(n=60))
+    with pytest.raises(TypeError, match=r"fits\[1\] must be a ProfileFit"):
+        xec_nlp.fit_population([fit, None], 3000.0)
+    with pytest.raises(ValueError, match="length_unit = 0 must be > 0"):
+        xec_nlp.fit_population([fit], 3000.0, length_unit=0)
+
+
+def test_a_sphere_hanging_under_the_glass_is_fitted_like_one_standing_on_it():
+    """The contrast had been read off the top rows: a dark glass at the top made the view
+    'inverted' and biased k by 7 sigmas."""
+    pytest.importorskip("skimage")
+    from xec_nlp.measure import library as lib_mod, synthetic as syn
+    from xec_nlp.measure.image import fit_image
+    lib = lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=100)
+    model = xec_nlp.XECModel(n=100)
+    sol = xec_nlp.solve_xec(3.0, 1.85, b=lib.b_over_k * 3.0, n=400)
+    img, _ = syn.render_side_view(sol.profile, 25, 0.2, rng=3, psf_px=1.5)
+    for view, inverted in ((img, False), (np.flipud(img), False), (np.flipud(img.max() - img), True)):
+        fit = fit_image(view, 0.2, lib, model=model)
+        assert fit.edge_map.inverted == inverted
+        assert abs(fit.k - 3.0) <= 2.5 * fit.k_std + 0.01 and abs(fit.w - 1.85) <= 2.5 * fit.w_std

@@ -19,7 +19,7 @@ import xec_nlp
 from xec_nlp._compat import MOVED, XECDeprecationWarning
 
 PACKAGE = pathlib.Path(xec_nlp.__file__).parent
-RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "model": 1, "transcribe": 2,
+RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "workers": 0, "model": 1, "transcribe": 2,
          "solve": 3, "analyse": 4, "measure": 5, "plotting": 5, "cli": 6, "_compat": 7}
 MAX_LINES = 400
 

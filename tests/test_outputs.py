@@ -261,3 +261,155 @@ def test_table_writes_one_line_per_row_and_drops_only_a_torn_tail(tmp_path):
     assert path.read_text() == "a,note\n0.5,two / lines\n2,ok\n"
     with pytest.raises(OutputError, match="other columns"):
         Table(path, ("a", "b"), resume=True)
+
+
+# --- xec-fit: the batch table, paths, overlays, two runs, Ctrl-C, workers ---------------
+
+@pytest.fixture(scope="module")
+def edges(tmp_path_factory):
+    """Four edge files (and a small library) of known spheres, in two folders."""
+    from xec_nlp.measure import library as lib_mod, synthetic as syn
+    root = tmp_path_factory.mktemp("edges")
+    lib = lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=60)
+    lib.save(root / "lib.npz")
+    model = xec_nlp.XECModel(n=60)
+    paths = []
+    for i, (k, w, folder) in enumerate([(3.0, 1.8, "a"), (6.0, 1.85, "a"), (10.0, 1.8, "b"),
+                                         (4.0, 1.75, "b")]):
+        sol = model.solve(k, w, b=lib.b_over_k * k)
+        x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=i)
+        (root / folder).mkdir(exist_ok=True)
+        path = root / folder / ("e.csv" if i in (0, 2) else f"e{i}.csv")
+        with open(path, "w", newline="") as fh:
+            csv.writer(fh).writerows([("x", "z")] + list(zip(x, z)))
+        paths.append(str(path))
+    return root, paths
+
+
+def fit_rows(out):
+    with open(out / "fits.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_batch_fit_resumes_from_an_empty_or_torn_table(edges, tmp_path):
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    out = tmp_path / "fit"
+    args = paths + ["--library", str(root / "lib.npz"), "--out", str(out)]
+    out.mkdir()
+    open(out / "fits.csv", "w").close()           # killed before its header
+    assert fit_main(args + ["--resume"]) == 0
+    first = fit_rows(out)
+    assert len(first) == 4
+    torn(out / "fits.csv", np.random.default_rng(7))
+    assert fit_main(args + ["--resume"]) == 0
+    again = fit_rows(out)
+    assert [r["file"] for r in again] == [r["file"] for r in first]
+    for a, b in zip(again, first):
+        assert float(a["k"]) == pytest.approx(float(b["k"]), rel=1e-6)
+    assert fit_main(args + ["--resume"]) == 0      # nothing left to do, nothing added
+    assert len(fit_rows(out)) == 4
+
+
+def test_one_file_under_two_spellings_is_fitted_once_and_overlays_do_not_collide(
+        edges, tmp_path, monkeypatch):
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    monkeypatch.chdir(root / "a")
+    out = tmp_path / "fit"
+    assert fit_main(["./e.csv", paths[0], paths[2], "--library", str(root / "lib.npz"),
+                     "--out", str(out)]) == 0
+    assert len(fit_rows(out)) == 2                # a/e.csv once, b/e.csv once
+    overlays = sorted(p.name for p in out.glob("*_fit.png"))
+    assert len(overlays) == 2 and len(set(overlays)) == 2, overlays
+    assert fit_main([paths[0], "--library", str(root / "lib.npz"), "--out", str(out),
+                     "--resume"]) == 0             # done under the other spelling
+    assert len(fit_rows(out)) == 2
+
+
+def test_a_second_batch_on_one_folder_is_refused(edges, tmp_path, capsys):
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    out = tmp_path / "busy"
+    out.mkdir()
+    with FolderLock(out, "xec-fit"):
+        assert fit_main(paths[:1] + ["--library", str(root / "lib.npz"), "--out", str(out)]) == 2
+    assert "in use by pid" in capsys.readouterr().err
+    assert not (out / "fits.csv").exists()
+
+
+def test_bad_files_are_one_line_error_rows_and_the_batch_goes_on(edges, tmp_path):
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    empty = tmp_path / "empty.png"
+    empty.write_bytes(b"")
+    text = tmp_path / "text.png"
+    text.write_text("not an image\n" * 3)
+    huge = tmp_path / "huge.csv"
+    with open(huge, "w", newline="") as fh:
+        x, z = np.loadtxt(paths[0], delimiter=",", skiprows=1).T
+        csv.writer(fh).writerows([("x", "z")] + list(zip(x * 1e150, z * 1e150)))
+    out = tmp_path / "bad"
+    assert fit_main([str(empty), str(text), str(huge), paths[1], "--library",
+                     str(root / "lib.npz"), "--pixel-size", "0.2", "--out", str(out)]) == 1
+    lines = open(out / "fits.csv").read().splitlines()
+    assert len(lines) == 5                        # header + one line per file
+    got = {os.path.basename(r["file"]): r for r in fit_rows(out)}
+    assert got["empty.png"]["message"].startswith("error: cannot read")
+    assert got["text.png"]["message"].startswith("error: cannot read")
+    assert got["e1.csv"]["success"] == "True"
+
+
+@pytest.mark.parametrize("library, words", [("garbage", "is not a profile library"),
+                                            ("csv", "is not a profile library")])
+def test_a_library_that_is_not_one_is_a_usage_error(edges, tmp_path, capsys, library, words):
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    path = tmp_path / ("lib.npz" if library == "garbage" else "lib.csv")
+    path.write_bytes(os.urandom(300) if library == "garbage" else b"x,z\n1,2\n")
+    with pytest.raises(SystemExit) as exc:
+        fit_main(paths[:1] + ["--library", str(path), "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2 and words in capsys.readouterr().err
+
+
+def test_a_malformed_dask_address_is_a_usage_error(edges, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    from xec_nlp.cli import fit_main
+    root, paths = edges
+    t0 = time.time()
+    with pytest.raises(SystemExit) as exc:
+        fit_main(paths[:1] + ["--library", str(root / "lib.npz"), "--dask", "no-such-host:notaport",
+                              "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2 and "--dask" in capsys.readouterr().err
+    assert time.time() - t0 < 30
+
+
+def _workers_of(marker):
+    done = subprocess.run(["pgrep", "-f", marker], capture_output=True, text=True)
+    return [int(p) for p in done.stdout.split()]
+
+
+@pytest.mark.parametrize("how", ["SIGINT", "SIGKILL"])
+def test_a_stopped_batch_leaves_no_worker_behind(edges, tmp_path, how):
+    root, paths = edges
+    out = tmp_path / f"stopped_{how}"                   # the marker pgrep looks for
+    many = paths * 1
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "xec_nlp.cli.fit", *many, "--library",
+                             str(root / "lib.npz"), "--workers", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    t0 = time.time()
+    while len(_workers_of(str(out))) < 3 and time.time() - t0 < 60:   # parent + 2 workers
+        time.sleep(0.05)
+    assert len(_workers_of(str(out))) >= 3, proc.communicate()
+    proc.send_signal(signal.SIGINT if how == "SIGINT" else signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=60)
+    if how == "SIGINT":
+        assert proc.returncode in (130, 0), stderr      # 0: it had finished already
+        assert "Traceback" not in stderr
+        if proc.returncode == 130:
+            assert len(open(out / "fits.csv").read().splitlines()) >= 1
+    t0 = time.time()
+    while _workers_of(str(out)) and time.time() - t0 < 10:
+        time.sleep(0.1)
+    assert not _workers_of(str(out)), "workers outlived their parent"

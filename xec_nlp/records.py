@@ -42,6 +42,11 @@ class FolderBusy(OutputError):
     """Another process holds the folder's lock."""
 
 
+class Interrupted(Exception):
+    """The user asked the run to stop (Ctrl-C): raised between two results, after the
+    last one was written whole."""
+
+
 def one_line(text) -> str:
     """``text`` as one line: line breaks become ``" / "`` (a cell must not split a row)."""
     return " / ".join(part.strip() for part in str(text).splitlines() if part.strip())

@@ -127,6 +127,9 @@ def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_
         raise ValueError(f"a walk along {vary} needs the rigidity k (k=...)")
     if fixed["b"] is None:
         fixed["b"] = b_over_k * float(fixed["k"])
+        if math.isinf(fixed["b"]) and math.isfinite(b_over_k):
+            raise ValueError(f"b = {b_over_k:g} k overflows at k = {float(fixed['k']):g}: give b "
+                             "itself (inf for an incompressible network)")
     return Params(**fixed)
 
 

@@ -19,7 +19,7 @@ import threading
 import time
 
 from ..model import params
-from ..records import OutputError
+from ..records import Interrupted, OutputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
@@ -114,10 +114,6 @@ def rigidity_from_young(E, nu, name="--E"):
 
 
 EXIT_INTERRUPTED = 130      # the shell's code for a run stopped by SIGINT (128 + 2)
-
-
-class Interrupted(Exception):
-    """Ctrl-C was pressed: the run stops at the next point between two results."""
 
 
 @contextlib.contextmanager

@@ -8,13 +8,18 @@ with ``--population``, the material's gamma and W.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 import os
 import sys
 
-from .common import EXIT_CODES, Parser
+from ..records import FolderLock, check_folder, one_line
+from ..workers import process_pool
+from .common import EXIT_CODES, Parser, command, interruptible
 
 PROG = "xec-fit"
+#: how long --dask waits for a scheduler [s]
+DASK_TIMEOUT_S = 10
 
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
 
@@ -51,10 +56,52 @@ def _fit_parser():
     return p
 
 
+def _library(parser, path):
+    """The profile library to start from: ``path`` (checked) or the cached default."""
+    from ..measure import library as lib_mod
+    if not path:
+        return lib_mod.default_library()
+    if not os.path.exists(path):
+        parser.error(f"--library {path} does not exist")
+    try:
+        return lib_mod.ProfileLibrary.load(path)
+    except Exception as err:             # not an .npz, or not one of ours: one line
+        parser.error(f"--library {path} is not a profile library (an .npz written by "
+                     f"ProfileLibrary.save): {one_line(err)[:160]}")
+
+
+def _dask_client(parser, address, workers):
+    """A Dask client, or exit 2 naming --dask when the address is malformed or unreachable."""
+    from distributed import Client
+    if address == "local":
+        return Client(n_workers=workers, threads_per_worker=1, dashboard_address=None)
+    try:
+        return Client(address, timeout=DASK_TIMEOUT_S)
+    except (OSError, ValueError, TypeError, TimeoutError) as err:
+        parser.error(f"--dask {address}: cannot connect to a scheduler there within "
+                     f"{DASK_TIMEOUT_S} s ({one_line(err)[:120]}); give host:port of a running "
+                     "dask scheduler, or 'local'")
+
+
+def overlay_names(files) -> dict:
+    """``{file: overlay PNG name}``, one name per file: ``<stem>_fit.png``, and for files
+    of one stem in different folders (two ``e.csv``) the stem and a hash of the path."""
+    from ..measure.batch import canonical
+    stems = {}
+    for f in files:
+        stems.setdefault(os.path.splitext(os.path.basename(f))[0], set()).add(canonical(f))
+    names = {}
+    for f in files:
+        stem = os.path.splitext(os.path.basename(f))[0]
+        tag = "" if len(stems[stem]) == 1 else "-" + hashlib.sha1(canonical(f).encode()).hexdigest()[:8]
+        names[f] = f"{stem}{tag}_fit.png"
+    return names
+
+
+@command(PROG)
 def main(argv=None) -> int:
     """``xec-fit``: see ``xec-fit --help``."""
-    from ..measure import library as lib_mod
-    from ..measure.batch import fit_files, is_image
+    from ..measure.batch import fit_files, is_image, unique_paths
     from ..measure.population import fit_population
     parser = _fit_parser()
     args = parser.parse_args(argv)
@@ -66,9 +113,11 @@ def main(argv=None) -> int:
     if any(is_image(f) for f in args.files) and not segment.available():
         parser.error("fitting images needs the image extra: pip install 'xec_nlp[image]'")
     for path in args.files:
-        if not os.path.exists(path):
-            parser.error(f"file {path} does not exist")
-    images = [f for f in args.files if is_image(f)]
+        if not os.path.isfile(path):
+            parser.error(f"file {path} does not exist" if not os.path.exists(path)
+                         else f"{path} is not a file")
+    files = unique_paths(args.files)
+    images = [f for f in files if is_image(f)]
     if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error("--pixel-size (> 0, in --unit) is needed for images")
     if images:
@@ -93,17 +142,14 @@ def main(argv=None) -> int:
             import distributed  # noqa: F401
         except ImportError:
             parser.error("--dask needs the dask extra: pip install 'xec_nlp[dask]'")
-    if args.library and not os.path.exists(args.library):
-        parser.error(f"--library {args.library} does not exist")
-    library = lib_mod.ProfileLibrary.load(args.library) if args.library else lib_mod.default_library()
-    os.makedirs(args.out, exist_ok=True)
-    csv_path = os.path.join(args.out, "fits.csv")
+    out = check_folder(args.out)
+    library = _library(parser, args.library)
+    csv_path = os.path.join(out, "fits.csv")
     options = {"pixel_size": args.pixel_size, "length_unit": UNITS[args.unit], "gamma": args.gamma,
                "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
     if args.contact_mask_px is not None:
         options["contact_mask_px"] = args.contact_mask_px
-    print(f"| file | k | w | R0 [{args.unit}] | rms / noise | note |")
-    print("|---|---|---|---|---|---|")
+    overlays = overlay_names(files)
 
     def report(res):
         if res.error is not None:
@@ -115,23 +161,21 @@ def main(argv=None) -> int:
               f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.residual_rms / max(fit.noise, 1e-300):.2f} | {note} |")
         if fit.physical:
             print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
-        _overlay(fit, res.path, os.path.join(args.out, os.path.splitext(os.path.basename(res.path))[0]
-                                             + "_fit.png"))
+        _overlay(fit, res.path, os.path.join(out, overlays[res.path]))
 
-    run = functools.partial(fit_files, args.files, library, csv_path, resume=args.resume,
-                            on_result=report, **options)
-    if args.dask:
-        from distributed import Client
-        client = (Client(n_workers=args.workers, threads_per_worker=1, dashboard_address=None)
-                  if args.dask == "local" else Client(args.dask))
-        with client:
-            results = run(executor=client.get_executor())
-    elif args.workers > 1:
-        import concurrent.futures
-        with concurrent.futures.ProcessPoolExecutor(args.workers) as pool:
-            results = run(executor=pool)
-    else:
-        results = run()
+    with FolderLock(out, PROG), interruptible(PROG) as stop:
+        print(f"| file | k | w | R0 [{args.unit}] | rms / noise | note |")
+        print("|---|---|---|---|---|---|")
+        run = functools.partial(fit_files, files, library, csv_path, resume=args.resume,
+                                on_result=report, stop=stop, **options)
+        if args.dask:
+            with _dask_client(parser, args.dask, args.workers) as client:
+                results = run(executor=client.get_executor())
+        elif args.workers > 1:
+            with process_pool(args.workers) as pool:
+                results = run(executor=pool)
+        else:
+            results = run()
     fits = [r.fit for r in results if r.fit is not None]
     status = 1 if any(r.error for r in results) else 0
     if args.population:
@@ -147,7 +191,7 @@ def main(argv=None) -> int:
         matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
         ax = plotting.plot_population(pop)
         ax.figure.tight_layout()
-        ax.figure.savefig(os.path.join(args.out, "population.png"), dpi=120)
+        ax.figure.savefig(os.path.join(out, "population.png"), dpi=120)
     print(f"wrote {csv_path}", file=sys.stderr)
     return status
 

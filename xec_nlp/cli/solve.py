@@ -14,7 +14,7 @@ import sys
 from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from .common import (EXIT_FAILED, EXIT_OK, Parser, add_elastic_option, add_physical_options,
-                     finite, physical_scale, rigidity_from_young, usage_error)
+                     command, finite, physical_scale, rigidity_from_young, usage_error)
 
 PROG = "xec-solve"
 DESCRIPTION = (
@@ -115,6 +115,9 @@ def resolve(args):
         b = b_over_k_from_poisson(args.nu) * k
     else:
         b = DEFAULT_B_OVER_K * k
+    if math.isinf(b) and not setters:
+        raise ValueError(f"b = {DEFAULT_B_OVER_K:g} k overflows at --k {k:g}: give --b (inf for "
+                         "an incompressible network) or --model tea")
     if not 8 <= args.n <= MAX_SEGMENTS:
         raise ValueError(f"--n = {args.n} must be an integer in 8 .. {MAX_SEGMENTS} (XEC profile "
                          f"segments){MAX_SEGMENTS_WHY}")
@@ -134,6 +137,15 @@ def resolve(args):
             split[key] = float(d)
     if split and args.model == "tea":
         raise ValueError("the gel/fluid split needs the XEC model (the dry cap is its TEA limit)")
+    if args.model == "tea":                # what TEA has no use for: refused, not dropped
+        dropped = [name for name, given in (("--b", args.b), ("--B", args.B),
+                                             ("--b-over-k", args.b_over_k))
+                   if given is not None]
+        dropped += ["--nu"] if args.nu is not None and args.E is None else []
+        dropped += ["--method meniscus"] if args.method != "profile" else []
+        if dropped:
+            raise ValueError(f"{' and '.join(dropped)}: the TEA model has no foot (no bulk "
+                             "modulus, no meniscus); drop them or use --model xec")
     return Params(k=k, w=w, s=s, b=math.inf if args.model == "tea" else b, **split), scale
 
 
@@ -189,12 +201,27 @@ def table(sol, scale) -> str:
     return "\n".join(lines)
 
 
+#: what ``--plot`` can write (matplotlib's raster and vector formats)
+PLOT_FORMATS = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
+
+
+def check_plot(path):
+    """ValueError unless ``path`` is a figure file matplotlib writes, in a folder that exists."""
+    if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
+        raise ValueError(f"--plot {path}: its folder does not exist")
+    if os.path.isdir(path):
+        raise ValueError(f"--plot {path} is a folder: give a file name such as profile.png")
+    if not path.lower().endswith(PLOT_FORMATS):
+        raise ValueError(f"--plot {path}: give a file ending in one of {' '.join(PLOT_FORMATS)}")
+
+
+@command(PROG)
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
         params, scale = resolve(args)
-        if args.plot and not os.path.isdir(os.path.dirname(os.path.abspath(args.plot))):
-            raise ValueError(f"--plot {args.plot}: its folder does not exist")
+        if args.plot:
+            check_plot(args.plot)
     except ValueError as err:
         return usage_error(PROG, err)
     from ..solve.api import solve_tea, solve_xec

@@ -138,7 +138,12 @@ def level_edge(x, z, *, z_down: bool | None = None, max_tilt_deg: float = 8.0, r
     ValueError
         When the points cannot be fitted, saying what is missing.
     """
-    raw = _validate(x, z)
+    given = _validate(x, z)
+    near = far_strays(given) == 0
+    raw = given[near]
+    if len(raw) < MIN_POINTS:
+        raise ValueError(f"too few points ({len(raw)}) after dropping far strays: a profile needs "
+                         f"at least {MIN_POINTS} edge points")
     pts = raw.copy()
     if z_down:
         pts[:, 1] = -pts[:, 1]
@@ -155,7 +160,27 @@ def level_edge(x, z, *, z_down: bool | None = None, max_tilt_deg: float = 8.0, r
         raise ValueError("no sphere above the substrate line: "
                          + ("z points up here? pass z_down=False or None" if z_down else
                             "z points down (image rows?): pass z_down=True or None"))
-    return _assemble(raw, pts, sub, bool(z_down))
+    edge = _assemble(raw, pts, sub, bool(z_down))
+    strays = len(given) - len(raw)
+    if strays:
+        edge.n_input, edge.n_rejected = len(given), edge.n_rejected + strays
+        edge.warnings.append(f"{strays} point(s) far from the edge dropped as strays")
+    return edge
+
+
+def far_strays(points, reach=2.0, quantile=0.01) -> np.ndarray:
+    """1 for the points far outside the bulk of the edge, 0 for the others.
+
+    The bulk is the box between the 1 % and 99 % quantiles of x and of z; a point
+    more than ``reach`` times the box's size beyond it (a mark on the image, a
+    stray click 1 mm away) would set the scale of everything that follows (the
+    grid of :mod:`~xec_nlp.measure.substrate` is a 400th of the extent) and is
+    dropped first.  Sparse glass lies inside: it is part of the box's span."""
+    lo, hi = np.quantile(points, quantile, axis=0), np.quantile(points, 1 - quantile, axis=0)
+    span = np.maximum(hi - lo, 1e-300)
+    size = float(span.max())
+    outside = np.any((points < lo - reach * size) | (points > hi + reach * size), axis=1)
+    return outside.astype(int)
 
 
 def _edge_beside(sub):
@@ -245,3 +270,39 @@ def subset(edge: LevelledEdge, keep: np.ndarray) -> LevelledEdge:
     """``edge`` with only the points where ``keep`` is True."""
     return dataclasses.replace(edge, points=edge.points[keep], weights=edge.weights[keep],
                                on_substrate=edge.on_substrate[keep])
+
+
+#: the most points a fit takes (:func:`thinned`): every evaluation projects each point on
+#: the model curve, so the time grows with the points; averaged in cells of about a
+#: thousandth of the edge, a sphere keeps its shape to far below a pixel
+MAX_FIT_POINTS = 4000
+
+
+def thinned(edge: LevelledEdge, max_points: int = MAX_FIT_POINTS) -> LevelledEdge:
+    """``edge`` with its points averaged in square cells when it has more than
+    ``max_points`` (1e6 points of one edge took 15 minutes and 5 GB to fit): each cell's
+    point is the mean of its points, standing for the sum of their edge lengths (glass
+    and sphere points binned apart).  The cell starts at a thousandth of the edge's extent
+    and doubles until the points are few enough."""
+    p = edge.points
+    if len(p) <= max_points:
+        return edge
+    extent = float(np.ptp(p, axis=0).max())
+    cell = extent / 1000.0
+    while True:
+        keys = np.floor((p - p.min(axis=0)) / cell).astype(np.int64)
+        # glass and sphere points apart: a cell across the contact corner would fill it
+        _, inverse, counts = np.unique((keys[:, 0] * (2**31) + keys[:, 1]) * 2 + edge.on_substrate,
+                                       return_inverse=True, return_counts=True)
+        if counts.size <= max_points:
+            break
+        cell *= 2.0
+    inverse = inverse.ravel()
+    points = np.zeros((counts.size, 2))
+    np.add.at(points, inverse, p)
+    glass = np.zeros(counts.size, dtype=bool)
+    glass[inverse] = edge.on_substrate
+    weights = np.zeros(counts.size)
+    np.add.at(weights, inverse, edge.weights)
+    return dataclasses.replace(edge, points=points / counts[:, None], weights=weights,
+                               on_substrate=glass)

@@ -14,17 +14,8 @@ supplies the start: any ``(k, w)`` the model accepts can come out.  Points
 farther than ``6 sigma`` from the fitted curve (stray points, dirt, the end
 of a needle) are dropped and the fit repeated.
 
-Uncertainties: the residuals of neighbouring edge points are correlated (an
-edge detector smooths over its PSF; a model that misses a detail misses it
-over a stretch), so the plain Gauss–Newton covariance is too small.  We use
-the heteroscedasticity- and autocorrelation-consistent (HAC) sandwich
-``A^-1 S A^-1`` with ``A = J^T J`` and ``S`` the Newey–West sum of the
-score products ``g_i g_j^T`` along the edge (Bartlett kernel, bandwidth by
-Andrews' AR(1) rule from the residuals' lag-one correlation), the points
-ordered by side and by arclength along the fitted curve (Newey & West 1987,
-Econometrica 55:703; Andrews 1991, Econometrica 59:817).  The covariance of
-the four nuisance parameters is part of the same matrix, so the error of
-levelling, centring and scaling is carried into ``k`` and ``w``.
+Uncertainties: a heteroscedasticity- and autocorrelation-consistent (HAC) sandwich
+covariance along the edge, :mod:`~xec_nlp.measure.uncertainty`.
 """
 
 from __future__ import annotations
@@ -34,9 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..model.params import real_number
 from ..solve.xec_model import XECModel
-from .edges import LevelledEdge, level_edge
+from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
+from .uncertainty import hac_covariance
 
 PARAMS = ("log_k", "w", "log_R0", "axis", "z0", "tilt")
 W_RANGE = (0.02, 1.998)
@@ -162,6 +155,14 @@ class ProfileFit:
         return out
 
 
+def positive(name, value, what) -> float:
+    """``value`` as a float when it is a finite real number > 0, else a ValueError naming it."""
+    value = real_number(name, value)
+    if not value > 0:
+        raise ValueError(f"{name} = {value:g} must be > 0 ({what})")
+    return value
+
+
 def _start(edge, library, sq_w, max_points=400):
     """Best library node by the weighted distance of (a subset of) the points,
     each node scaled so that its apex meets the measured one."""
@@ -263,45 +264,6 @@ def _lm(obj, theta, max_iter):
     return theta, r, sol, J, it
 
 
-def hac_covariance(J, r, groups, order, p=None):
-    """Newey–West sandwich covariance of a least-squares fit (see module docs).
-
-    Parameters
-    ----------
-    J, r : numpy.ndarray
-        Jacobian ``(N, p)`` and residuals ``(N,)`` at the optimum.
-    groups : numpy.ndarray
-        ``(N,)`` labels of independent sequences (the two sides of the edge).
-    order : numpy.ndarray
-        ``(N,)`` position along each sequence (arclength).
-
-    Returns
-    -------
-    cov : numpy.ndarray
-    bandwidth : int
-        Lags kept by the Bartlett kernel.
-    """
-    n, p = J.shape
-    A_inv = np.linalg.pinv(J.T @ J)
-    seqs = [np.flatnonzero(groups == g) for g in np.unique(groups)]
-    seqs = [idx[np.argsort(order[idx])] for idx in seqs]
-    num = sum(float(r[s][1:] @ r[s][:-1]) for s in seqs if len(s) > 1)
-    den = sum(float(r[s] @ r[s]) for s in seqs)
-    rho = min(max(num / max(den, 1e-300), 0.0), 0.97)
-    alpha = 4 * rho**2 / ((1 - rho) ** 2 * (1 + rho) ** 2)
-    bandwidth = int(math.ceil(1.1447 * (alpha * n) ** (1 / 3))) if rho > 0 else 0
-    S = np.zeros((p, p))
-    for s in seqs:
-        g = J[s] * r[s, None]
-        S += g.T @ g
-        for lag in range(1, min(bandwidth, len(s) - 1) + 1):
-            weight = 1.0 - lag / (bandwidth + 1)
-            G = g[lag:].T @ g[:-lag]
-            S += weight * (G + G.T)
-    cov = A_inv @ S @ A_inv * n / max(n - p, 1)
-    return cov, bandwidth
-
-
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
                 z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None) -> ProfileFit:
     """Fit ``(k, w, R0)`` of the XEC model to one sphere's side-view edge.
@@ -323,8 +285,18 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     edge : LevelledEdge, optional
         An already levelled edge (then ``x, z`` are ignored).
     """
+    length_unit = positive("length_unit", length_unit, "metres per input unit, e.g. 1e-6 for um")
+    if gamma is not None:
+        gamma = positive("gamma", gamma, "surface tension [N/m]")
+    if library is not None and not isinstance(library, ProfileLibrary):
+        raise TypeError(f"library must be a ProfileLibrary (xec_nlp.build_library, "
+                        f"ProfileLibrary.load) or None for the default, got "
+                        f"{type(library).__name__} {library!r:.40}")
     if edge is None:
         edge = level_edge(x, z, z_down=z_down)
+    elif not isinstance(edge, LevelledEdge):
+        raise TypeError(f"edge must be a LevelledEdge (xec_nlp.level_edge), got {type(edge).__name__}")
+    edge = thinned(edge)
     library = default_library() if library is None else library
     model = model or XECModel(n=library.n)
     pts, weights = edge.points, edge.weights

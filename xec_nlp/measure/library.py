@@ -24,6 +24,7 @@ from ..model.params import b_over_k_from_poisson
 from ..progress import progress
 from ..solve.ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS
 from ..solve.xec_model import XECModel
+from ..workers import process_pool
 
 U_POINTS = 101
 PAPER_NU = 0.48
@@ -146,7 +147,7 @@ def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Exe
     b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
     own = executor is None
     if own:
-        executor = concurrent.futures.ProcessPoolExecutor(max_workers=min(len(ws), os.cpu_count() or 1))
+        executor = process_pool(min(len(ws), os.cpu_count() or 1))
     try:
         futures = {executor.submit(_library_column, float(w), list(ks), int(n), b_over_k): i
                    for i, w in enumerate(ws)}

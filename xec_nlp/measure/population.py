@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .fit import ProfileFit, positive
+
 
 @dataclass
 class PopulationFit:
@@ -76,6 +78,11 @@ def fit_population(fits, K, *, length_unit=1e-6) -> PopulationFit:
     fits = list(fits)
     if len(fits) < 1:
         raise ValueError("fit_population needs at least one fit")
+    for i, f in enumerate(fits):
+        if not isinstance(f, ProfileFit):
+            raise TypeError(f"fits[{i}] must be a ProfileFit (fit_profile, fit_image), got "
+                            f"{type(f).__name__} {f!r:.40}")
+    length_unit = positive("length_unit", length_unit, "metres per unit of the fits' R0")
     K = np.broadcast_to(np.asarray(K, dtype=float), (len(fits),)).copy()
     if not np.all(np.isfinite(K)) or np.any(K <= 0):
         raise ValueError("K (rigidity, Pa) must be finite and > 0")

@@ -50,7 +50,12 @@ def load_image(image) -> np.ndarray:
         import os
         if not os.path.exists(image):
             raise FileNotFoundError(f"image file {image} does not exist")
-        arr = ski.io.imread(image)
+        try:
+            arr = ski.io.imread(image)
+        except Exception as err:         # the imaging backends' messages run over many lines
+            lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+            raise ValueError(f"cannot read {image} as an image (PNG, TIFF, BMP, JPEG): "
+                             f"{lines[0][:160] if lines else type(err).__name__}") from None
     else:
         arr = np.asarray(image)
     if arr.ndim == 3 and arr.shape[-1] in (3, 4):
@@ -109,6 +114,30 @@ def _cut_needle(mask):
     return out, True
 
 
+def is_inverted(g, threshold) -> bool:
+    """Whether the object (glass and sphere) is the *bright* phase of a side view.
+
+    The object phase is the one that bulges into the other: the sphere stands on (or
+    hangs from) the glass, so counted column by column, the phase that holds the glass
+    band has more pixels where the sphere is.  Of the two phases met at the top and at the
+    bottom of the frame, the one whose count per column rises furthest above its count
+    at the frame's left and right ends (the plain bands) is the object.  (The top rows alone decided before: a sphere hanging under a dark
+    glass then read as a bright object on dark air.)  Where the frame shows no such
+    bands, a dark top is read as inverted, as before."""
+    bright = g > threshold
+    top_bright = bool(np.median(bright[: max(2, g.shape[0] // 20)]) > 0.5)
+    bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
+    if top_bright == bottom_bright:
+        return not top_bright
+    count = (bright if top_bright else ~bright).sum(axis=0).astype(float)   # top phase
+    width = max(3, g.shape[1] // 50)
+    smooth = np.convolve(count, np.ones(width) / width, mode="valid")
+    end = max(width, g.shape[1] // 12)              # the plain bands at the frame's sides
+    ends = (float(np.median(count[:end])), float(np.median(count[-end:])))
+    top_bulges = smooth.max() - max(ends) > min(ends) - smooth.min()
+    return top_bright if top_bulges else bottom_bright
+
+
 def segment(img, inverted):
     """The smoothed, illumination-corrected grey image ``g``, the object mask, the outline
     level, whether the image was inverted, whether a needle was cut off, and the air's
@@ -117,8 +146,7 @@ def segment(img, inverted):
     from scipy import ndimage
     g = ski.filters.gaussian(img, SMOOTH_PX)
     if inverted is None:
-        top = np.median(g[: max(2, g.shape[0] // 20)])
-        inverted = bool(top < 0.5)
+        inverted = is_inverted(g, ski.filters.threshold_otsu(g))
     if inverted:
         g = 1.0 - g
     air = g > ski.filters.threshold_otsu(g)

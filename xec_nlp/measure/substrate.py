@@ -274,9 +274,12 @@ _NO_LINE = ("no flat substrate found: no straight edge within {:g} degrees of th
             "one side of the sphere (x must run along the glass)")
 
 
-def _fills_area(reps, tree, k=8):
+def _fills_area(reps, tree, k=24):
     """Whether the points are a 2-D cloud rather than a curve: the median
-    ratio of the small to the large spread of each point's neighbours."""
+    ratio of the small to the large spread of each point's ``k`` nearest
+    neighbours.  ``k`` must reach well beyond the noise band of a densely sampled
+    edge: with 8 neighbours, 40,000 points of a sphere with a 0.005 R0 scatter
+    filled two grid cells across and read as an area."""
     if len(reps) <= k:
         return False
     _, nb = tree.query(reps, k=k + 1)
