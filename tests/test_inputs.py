@@ -177,3 +177,32 @@ def test_a_sphere_hanging_under_the_glass_is_fitted_like_one_standing_on_it():
         fit = fit_image(view, 0.2, lib, model=model)
         assert fit.edge_map.inverted == inverted
         assert abs(fit.k - 3.0) <= 2.5 * fit.k_std + 0.01 and abs(fit.w - 1.85) <= 2.5 * fit.w_std
+
+
+# --- the commands: what TEA has no use for, figure names, a closed pipe ---------------
+
+@pytest.mark.parametrize("argv, words", [
+    (["--model", "tea", "--k", "3", "--b", "5"], "--b: the TEA model has no foot"),
+    (["--model", "tea", "--k", "3", "--method", "meniscus"], "--method meniscus: the TEA model"),
+    (["--k", "3", "--plot", "x.xyz"], "give a file ending in one of .png"),
+    (["--k", "1e308"], "b = 3 k overflows"),
+    (["--k", "3", "--n", "1000000"], "--n = 1000000 must be an integer in 8 .. 10000"),
+])
+def test_xec_solve_refuses_what_it_would_drop_or_fail_on(argv, words, capsys):
+    from xec_nlp.cli import solve_main
+    assert solve_main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_closed_pipe_ends_a_command_quietly():
+    import subprocess
+    import sys
+    proc = subprocess.Popen([sys.executable, "-m", "xec_nlp.cli.solve", "--k", "3", "--n", "2500",
+                             "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.read(100)                     # `xec-solve ... | head -c 100`
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
+    assert proc.returncode == 1
