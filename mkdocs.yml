@@ -37,7 +37,6 @@ nav:
 not_in_nav: |
   accuracy/error_vs_time.md
   stability/stability.md
-  performance/generated/*.md
 hooks:
   - docs/hooks.py
 plugins:
@@ -67,6 +66,7 @@ markdown_extensions:
       check_paths: true
 exclude_docs: |
   hooks.py
+  generated/
 validation:
   omitted_files: warn
   absolute_links: warn

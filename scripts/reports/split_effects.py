@@ -72,7 +72,7 @@ def main():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
     for label, rows in curves.items():
         k = [r["k"] for r in rows]
         for ax, key in zip(axes, ("h", "contact_radius", "foot_volume")):
@@ -82,10 +82,11 @@ def main():
         ax.set_xscale("log")
         ax.set_xlabel("k = K R0 / gamma")
         ax.set_ylabel(name)
-    axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()   # below the panels: off the curves
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("XEC with distinct gel and fluid surfaces, and with Sneddon's elastic law "
                  "(dashed) (meniscus method, n = 50; w = 1.9, b = 3k)", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
     fig.savefig(os.path.join(args.out, "split_effects.png"), dpi=120)
 
 

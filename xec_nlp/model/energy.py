@@ -15,7 +15,8 @@ term           expression                                  paper
 =============  ==========================================  ==================
 
 :func:`sneddon` is an alternative to ``hertz`` for large contact radii (not
-the paper's; ``XECModel(elastic="sneddon")``).
+the paper's; ``XECModel(elastic="sneddon")``): the same zero-load energy with
+the exact sphere's load.
 """
 
 from __future__ import annotations
@@ -54,10 +55,14 @@ def adhesion(w, contact_radius_sq):
     return -w * math.pi * contact_radius_sq
 
 
-#: Gauss-Legendre nodes of :func:`sneddon` (its integrand is analytic in
-#: ``u = artanh a``; 24 nodes agree with 400 to 1e-13 up to a = 1 - 1e-6)
-SNEDDON_NODES = 24
+#: Gauss-Legendre nodes of :func:`sneddon` (its integrand is analytic in ``u = artanh a``;
+#: 32 nodes agree with an adaptive quadrature of the load to 4e-15 up to a = 1 - 1e-6)
+SNEDDON_NODES = 32
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(SNEDDON_NODES)
+#: the largest contact radius [R0] the Sneddon law is evaluated at (a model bounds ``a``
+#: there): the law is a sphere's, defined for ``a < R0``; its slope grows like ``ln^2``
+#: towards ``a = R0`` but is finite here, so IPOPT meets this bound cleanly
+SNEDDON_A_MAX = 1.0 - 1e-6
 
 
 def _sneddon_load(u):
@@ -69,32 +74,36 @@ def _sneddon_load(u):
 
 
 def sneddon(k, a):
-    """Elastic energy of a sphere pressed on a rigid flat to contact radius ``a``
-    [R0], with the exact spherical profile in place of Hertz's paraboloid.
+    """Elastic energy stored at zero load in a sphere of radius R0 in contact over a
+    radius ``a`` [R0], with the exact spherical profile in place of Hertz's paraboloid.
 
-    Sneddon's solution for a sphere of radius R0 on an elastic half-space
-    (I. N. Sneddon, Int. J. Eng. Sci. 3, 47-57 (1965)), the form Maugis used to
-    extend JKR to large contact radii (D. Maugis, J. Adhesion Sci. Technol. 9,
-    1439-1444 (1995)): with ``L = ln((1 + a)/(1 - a))``, load
-    ``P = E*/2 [(1 + a^2) L - 2 a]`` and approach ``delta = a L / 2``, and the
-    elastic energy is ``int P d delta``.  It is normalised here so that it
-    reduces to the paper's ``k a^5 / 15`` (:func:`hertz`) at small ``a``:
+    Sneddon's load for a sphere on an elastic half-space (I. N. Sneddon, Int. J.
+    Eng. Sci. 3, 47-57 (1965)) is ``P = E*/2 [(1 + a^2) L - 2 a]``, ``L = ln((1 +
+    a)/(1 - a))``.  As for :func:`hertz` (JKR's construction: load to contact radius
+    ``a``, then unload at fixed ``a`` with the flat punch's stiffness ``2 E* a``),
+    the energy a free sphere stores is ``int P d delta - P^2 / (4 E* a)``, whose
+    derivative is ``P^2 / (4 E* a^2)`` since ``dP/d delta = 2 E* a``.  This is the
+    Maugis large-radius form of JKR (D. Maugis, J. Adhesion Sci. Technol. 9,
+    1439-1444 (1995)).  With ``E* = 3 k / 4`` (``K = 4 E*/3``), in ``u = artanh a'``:
 
-        U = k/8 * int_0^artanh(a) [(1 + T^2) u - T] [(1 - T^2) u + T] du,
+        U = 3k/16 * int_0^artanh(a) [(1 + T^2) u - T]^2 (1 - T^2) / T^2 du,
         T = tanh u,
 
-    ``= k a^5 / 15 (1 + 16 a^2 / 21 + O(a^4))`` (1 % above Hertz at a = 0.11,
-    10 % at a = 0.34).  Defined for ``0 <= a < 1`` only: it diverges (as
-    ``ln^2``) when the contact radius reaches the sphere's radius, so a model
-    using it bounds ``a < 1`` (:attr:`xec_nlp.model.terms.SNEDDON` declares it).  A
-    half-space solution, it says nothing reliable once ``a`` nears R0 either;
-    it is a test of how much the paraboloid approximation matters, not a
-    finite-strain law.  CasADi expression (SX or MX) in ``k`` and ``a``.
+    ``= k a^5 / 15 (1 + 4 a^2 / 7 + O(a^4))``, and finite at ``a = R0``
+    (``0.26812 k``), where its slope diverges like ``ln^2``.  The loaded work
+    ``int P d delta``, whose series is ``k a^5 / 15 (1 + 16 a^2 / 21)`` once
+    normalised like this, is the energy of a sphere held down by ``P``, not of one
+    that merely adheres.  Defined for ``0 <= a < 1``; a model using it bounds ``a``
+    at :data:`SNEDDON_A_MAX` (:attr:`xec_nlp.model.terms.SNEDDON` declares it).  A
+    half-space solution: once ``a`` nears R0 it says nothing reliable about a finite
+    elastic sphere (see the docs, "Extending the model").  CasADi expression (SX or MX)
+    in ``k`` and ``a``.
     """
     upper = ca.atanh(a)
     total = 0.0
     for x, weight in zip(_GL_X, _GL_W):
         u = 0.5 * upper * (x + 1.0)
         t = ca.tanh(u)
-        total += weight * _sneddon_load(u) * ((1.0 - t * t) * u + t)
-    return k / 8.0 * 0.5 * upper * total
+        load = _sneddon_load(u)
+        total += weight * load * load * (1.0 - t * t) / (t * t)
+    return 3.0 * k / 16.0 * 0.5 * upper * total

@@ -92,10 +92,10 @@ HERTZ = Term("hertz", ("k",), ("a",), lambda p, q: energy.hertz(p["k"], q["a"]))
 BULK = Term("bulk", ("b",), ("dV",), lambda p, q: energy.bulk(p["b"], q["dV"]))
 SURFACE = Term("surface", ("s",), ("free_area", "rho0_sq"),
                lambda p, q: energy.surface(p["s"], q["free_area"], q["rho0_sq"]))
-#: Sneddon's exact sphere in place of Hertz's paraboloid (:func:`energy.sneddon`);
-#: defined for contact radii below the sphere's, which it bounds
+#: Sneddon's exact sphere in place of Hertz's paraboloid (:func:`energy.sneddon`, at
+#: zero load like the paper's); defined for contact radii below the sphere's, which it bounds
 SNEDDON = Term("hertz", ("k",), ("a",), lambda p, q: energy.sneddon(p["k"], q["a"]),
-               upper={"a": 1.0})
+               upper={"a": energy.SNEDDON_A_MAX})
 ADHESION = Term("adhesion", ("w",), ("rho0_sq",), lambda p, q: energy.adhesion(p["w"], q["rho0_sq"]))
 #: the paper's model
 DEFAULT_TERMS = (HERTZ, BULK, SURFACE, ADHESION)

@@ -38,7 +38,7 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
         profile = nlp.profile(x)
     macro = geometry.macro_contact_angle(h, R)
     is_xec = nlp.kind != "tea"
-    return Solution(
+    sol = Solution(
         model=model, params=params, n=n, h=h, R=R, a=a,
         contact_radius=float(profile[0, 0]) if is_xec else a,
         foot_volume=nlp.scalar(x, "dV") if is_xec else 0.0,
@@ -51,6 +51,13 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
         grading=nlp.layout.grading, custom_terms=nlp.custom_terms,
         elastic=nlp.elastic,
     )
+    a_max = float(nlp.ubx[nlp.blocks["a"]][0])
+    if np.isfinite(a_max) and a >= a_max - 1e-7:
+        sol.notes.append(f"the cap's contact radius a = {a:.7g} R0 sits at the bound {a_max:.7g} R0 "
+                         f"of its elastic law ({nlp.elastic}, defined for a < R0 only): the "
+                         "sphere is too soft for that law, and the result is the bound's, not "
+                         "an equilibrium of it")
+    return sol
 
 
 #: A profile turning by more than this at a vertex [rad] is folded (:func:`folded`):
