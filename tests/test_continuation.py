@@ -245,3 +245,34 @@ def test_a_folded_final_state_is_named(monkeypatch):
     monkeypatch.setattr(outcome, "FOLD_TURN", 0.0)  # every profile "folds"
     sol = xec_nlp.XECModel(n=50).solve(1.0, 1.95)
     assert sol.success and any("profile folds" in note for note in sol.notes)
+
+
+def test_walks_near_complete_wetting_end_on_the_cold_solve():
+    """Walks in k from 30 to 3000 at w = 1.99-1.999, b = 3k: the default (auto: the
+    meniscus at these k) ends on the cold solve at n = 100 and 400."""
+    ks = list(np.geomspace(30, 3000, 11))
+    for n in (100, 400):
+        for w in (1.99, 1.999):
+            walk = continuation(ks, w=w, n=n)
+            assert walk.all_succeeded
+            for sol in walk:
+                cold = xec_nlp.solve_xec(sol.params.k, w, n=n)
+                assert sol.energy == pytest.approx(cold.energy, rel=1e-8), (n, w, sol.params.k)
+
+
+def test_a_walk_on_another_minimum_is_checked_and_said():
+    """On a full profile that does not resolve the foot (n = 100, k >= 100, w = 1.995) the
+    discretised problem has several minima: each such step is checked against a cold solve,
+    the lower kept, and the other named in the notes; without the check nothing is said."""
+    ks = list(np.geomspace(100, 3000, 8))
+    model = xec_nlp.XECModel(n=100)
+    walk = continuation(ks, w=1.995, solver=model)
+    assert walk.cold_checks >= 1
+    for sol in walk:
+        cold = model.solve(sol.params.k, 1.995)
+        assert sol.energy <= cold.energy + 1e-9 * abs(cold.energy)
+        if abs(sol.energy - cold.energy) > 1e-6 * abs(cold.energy):
+            assert any("another minimum" in note for note in sol.notes), sol.params.k
+    unchecked = continuation(ks, w=1.995, solver=model, check_branches=False)
+    assert unchecked.cold_checks == 0
+    assert not any("another minimum" in n for s in unchecked for n in s.notes)

@@ -74,9 +74,9 @@ def test_non_integer_mesh_is_refused():
 
 def test_continuation_reuses_the_model_solve_xec_built():
     import xec_nlp
-    from xec_nlp.solve.api import cached_xec_model
+    from xec_nlp.solve.api import cached_auto_model
     xec_nlp.solve_xec(1.0, 1.9, n=48)
-    model = cached_xec_model(48)
+    model = cached_auto_model(48).profile          # k < 30: the full profile
     built = model.__dict__.get("_warm")
     xec_nlp.continuation([0.5, 1.0], w=1.9, n=48)
     assert built is not None and model.__dict__.get("_warm") is built

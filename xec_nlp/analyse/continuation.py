@@ -20,9 +20,7 @@ import numpy as np
 
 from ..model.params import Params, real_number
 from ..model.solution import ROW_FIELDS, Solution
-from ..solve.api import cached_meniscus_model, cached_tea_model, cached_xec_model
-from ..solve.tea_model import TEAModel
-from ..solve.xec_model import XECModel
+from ..solve.api import cached_auto_model, cached_meniscus_model, cached_tea_model
 
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
@@ -43,6 +41,7 @@ class Sweep:
     model: str
     vary: str = "k"
     extra_solves: int = 0  # intermediate points solved by step halving
+    cold_checks: int = 0   # steps checked against a cold solve (see JUMP_TOLERANCE)
     log: list = field(default_factory=list)
     start: int = -1  # index (into ``values``) of the point solved cold, where the walk began
 
@@ -89,12 +88,15 @@ def _start_index(values: np.ndarray, start, axis: _Axis) -> int:
     return int(np.argmin(np.abs(coords - target)))
 
 
-def _predict(history, v_next, value_of, axis: _Axis, fraction: float = 1.0):
+def _predict(history, v_next, value_of, axis: _Axis, fraction=1.0):
     """Secant predictor from the last two solutions (same mesh), in the walk's
     coordinate: the last solution moved ``fraction`` of the way to the secant
-    extrapolation (primal and dual)."""
+    extrapolation (primal and dual); ``fraction`` may be a function of the last
+    solution (a model that switches methods along a walk)."""
+    if callable(fraction) and history:
+        fraction = fraction(history[-1])
     if (fraction == 0.0 or len(history) < 2 or history[0].x.size != history[1].x.size
-            or history[1].x.size <= 3):
+            or history[0].method != history[1].method or history[1].x.size <= 3):
         return history[-1] if history else None
     s0, s1 = history
     c0, c1 = axis.coord(value_of(s0)), axis.coord(value_of(s1))
@@ -107,6 +109,8 @@ def _predict(history, v_next, value_of, axis: _Axis, fraction: float = 1.0):
 def _secant_fraction(predictor, solver) -> float:
     """The predictor's secant fraction (``True``: the solver's own, 1 if it has none)."""
     if predictor is None or isinstance(predictor, (bool, np.bool_)):
+        if predictor and hasattr(solver, "secant_fraction_for"):
+            return solver.secant_fraction_for
         return float(getattr(solver, "secant_fraction", 1.0)) if predictor else 0.0
     try:
         fraction = float(predictor)
@@ -115,6 +119,50 @@ def _secant_fraction(predictor, solver) -> float:
     if not 0.0 <= fraction <= 1.0:
         raise ValueError(f"predictor = {predictor!r} must be True, False or a fraction in [0, 1]")
     return fraction
+
+
+#: a step whose contact radius misses the full secant's prediction by more than this
+#: (relative), or whose foot the mesh does not resolve (a full profile's note), is checked
+#: against a cold solve at the same point, and the lower of the two is kept, with a note:
+#: near complete wetting the discretised problem has several minima, and walks of the full
+#: profile at k = 30..3000, w = 1.99-1.999, n = 100 ended up to 1e-3 away from the cold solve
+JUMP_TOLERANCE = 0.02
+
+
+def _secant_radius(history, v_next, value_of, axis):
+    """The contact radius the full secant of the last two solutions predicts at ``v_next``."""
+    s0, s1 = history
+    c0, c1 = axis.coord(value_of(s0)), axis.coord(value_of(s1))
+    t = (axis.coord(v_next) - c1) / (c1 - c0)
+    return s1.contact_radius + t * (s1.contact_radius - s0.contact_radius)
+
+
+def _suspect(sol, history, v, value_of, axis) -> bool:
+    if any("the foot spans only" in note for note in sol.notes):
+        return True
+    if len(history) < 2 or history[0].method != sol.method or history[1].method != sol.method:
+        return False
+    predicted = _secant_radius(history, v, value_of, axis)
+    return abs(predicted - sol.contact_radius) > JUMP_TOLERANCE * max(sol.contact_radius, 1e-9)
+
+
+def _lower(walk, cold, log):
+    """The lower of a walk's step and a cold solve of the same point, with a note."""
+    if not cold.success:
+        return walk
+    gap = walk.energy - cold.energy
+    if abs(gap) <= 1e-9 * max(1.0, abs(cold.energy)):
+        return walk
+    radii = f"contact radius {walk.contact_radius:.4g} walked, {cold.contact_radius:.4g} cold"
+    if gap > 0:
+        cold.notes.append(f"the walk had settled in another minimum, U higher by {gap:.3g} "
+                          f"({radii}): this cold solve's lower one is taken")
+        log.append(f"k={cold.params.k:g}: walk {gap:.3g} above the cold solve; cold taken")
+        return cold
+    walk.notes.append(f"a cold solve here finds another minimum, U higher by {-gap:.3g} "
+                      f"({radii}): the walk's lower one is kept; the mesh does not tell them "
+                      "apart, refine it")
+    return walk
 
 
 def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_gel=None,
@@ -135,7 +183,7 @@ def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_
 
 def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
                  vary="k", k=None, b=None, s_gel=None, w_gel=None, s_gf=0.0,
-                 solver: XECModel | TEAModel | None = None, max_halvings=4, predictor=True,
+                 solver=None, max_halvings=4, predictor=True, check_branches=True,
                  on_solution: Callable[[Solution], None] | None = None) -> Sweep:
     """Solve the model at every value of one parameter by continuation.
 
@@ -166,9 +214,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         need ``solver=MeniscusModel(n, split=True)`` (made for you when not given).
     b : float, optional
         Fixed bulk modulus (instead of ``b_over_k * k``).
-    solver : XECModel or TEAModel, optional
-        A model to reuse (its ``n`` wins over ``n``); default: the cached
-        model of :func:`~xec_nlp.solve.api.solve_xec` for ``n``.
+    solver : AutoXECModel, XECModel, MeniscusModel or TEAModel, optional
+        A model to reuse (its ``n`` wins over ``n``); default: the cached model of
+        :func:`~xec_nlp.solve.api.solve_xec` for ``n`` (``method="auto"``: the full
+        profile below k = 30, the meniscus above) or of ``solve_tea``.
     max_halvings : int
         How many times a failed step is halved before giving up.
     predictor : bool or float
@@ -178,6 +227,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         solution itself); ``True`` takes the model's measured choice,
         ``solver.secant_fraction`` (1 where a model does not say; 0.5 for the
         full-profile XEC model, see :attr:`XECModel.secant_fraction`).
+    check_branches : bool
+        Check a step against a cold solve of the same point when its contact radius
+        misses the secant's prediction or its foot is not resolved
+        (:data:`JUMP_TOLERANCE`), and keep the lower of the two, with a note.
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
@@ -208,7 +261,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     if solver is None and split:
         solver = cached_meniscus_model(n, split=True)
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
-        solver = cached_xec_model(n) if model == "xec" else cached_tea_model(n)
+        solver = cached_auto_model(n) if model == "xec" else cached_tea_model(n)
     fraction = _secant_fraction(predictor, solver)
     axis = _Axis(vary)
     order = np.argsort(arr)
@@ -258,6 +311,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
             sol = step(v_prev, v, warm, 0)
             if not sol.success and warm is not last_good:
                 sol = step(v_prev, v, last_good, 0)  # predictor overshot
+            if (check_branches and model == "xec" and sol.success
+                    and _suspect(sol, history, v, value_of, axis)):
+                sweep.cold_checks += 1
+                sol = _lower(sol, solve(v, None), sweep.log)
             record(j, sol)
             if sol.success:
                 history = (history + [sol])[-2:]

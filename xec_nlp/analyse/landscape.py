@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.solution import Solution
-from ..solve.api import cached_tea_model, cached_xec_model
+from ..solve.api import cached_meniscus_model, cached_tea_model, cached_xec_model
 from ..solve.outcome import param_vector as _param_vector
 from ..solve.tea_model import TEAModel
 
@@ -67,16 +67,19 @@ def kkt_functions(nlp) -> KKTFunctions:
 
 
 def _model_for(solution: Solution, model=None):
+    """The model whose NLP ``solution`` is a point of: ``model``, or the cached one of its
+    method and mesh (the paper's terms only; a custom model must be passed)."""
     if model is not None:
         return model
-    if solution.method != "profile":
-        raise ValueError(f"a {solution.method} solution: pass the model that solved it (model=...)")
     if solution.custom_terms:
         raise ValueError("this solution has energy terms other than the paper's: pass the "
                          "model that solved it (model=...)")
+    law = {} if solution.elastic == "hertz" else {"elastic": solution.elastic}
+    if solution.method == "meniscus":
+        return cached_meniscus_model(solution.n, split=solution.params.split, **law)
     if solution.x.size <= 3:
-        return cached_tea_model(solution.n)
-    return cached_xec_model(solution.n, solution.grading)
+        return cached_tea_model(solution.n, **law)
+    return cached_xec_model(solution.n, solution.grading, solution.contact_power, **law)
 
 
 def _nlp_of(solution, model):

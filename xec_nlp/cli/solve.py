@@ -59,9 +59,11 @@ def parser():
     g.add_argument("--model", choices=("xec", "tea"), default="xec",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot)")
     g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
-    g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
-                   help="profile: the whole free surface meshed; meniscus: only the foot "
-                        "meshed (n then counts its segments; 50 reach 1e-9 at k >= 1)")
+    g.add_argument("--method", choices=("auto", "profile", "meniscus"), default="auto",
+                   help="XEC transcription: auto (the default: the full profile below k = 30, the "
+                        "meniscus with n/4 segments above, where the foot is small), profile "
+                        "(the whole free surface meshed) or meniscus (only the foot; n counts "
+                        "its segments)")
     add_elastic_option(g)
     g = p.add_argument_group("distinct gel and fluid surfaces (meniscus method; default: the "
                              "paper's, s_gel = s, w_gel = w, s_gf = 0)")
@@ -142,7 +144,7 @@ def resolve(args):
                                              ("--b-over-k", args.b_over_k))
                    if given is not None]
         dropped += ["--nu"] if args.nu is not None and args.E is None else []
-        dropped += ["--method meniscus"] if args.method != "profile" else []
+        dropped += [f"--method {args.method}"] if args.method not in ("auto", "profile") else []
         if dropped:
             raise ValueError(f"{' and '.join(dropped)}: the TEA model has no foot (no bulk "
                              "modulus, no meniscus); drop them or use --model xec")

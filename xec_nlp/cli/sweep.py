@@ -22,6 +22,7 @@ from ..analyse.continuation import VARIABLES, continuation, point_params
 from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
 from ..model.solution import ROW_FIELDS, SI_FIELDS
 from ..progress import progress
+from ..solve.auto_model import AutoXECModel
 from ..solve.meniscus_model import MeniscusModel
 from ..solve.tea_model import TEAModel
 from ..solve.xec_model import XECModel
@@ -44,7 +45,7 @@ class Plan:
     models: tuple
     n: int
     notes: list = field(default_factory=list)
-    method: str = "profile"
+    method: str = "auto"
     split: bool = False
     elastic: str = "hertz"
 
@@ -297,6 +298,13 @@ def open_outputs(pl: Plan, out, resume):
     return table, store, done
 
 
+def xec_solver(pl: Plan):
+    """The XEC model of ``--method``: auto (profile or meniscus by k), profile, meniscus."""
+    if pl.method == "meniscus":
+        return MeniscusModel(n=pl.n, split=pl.split, elastic=pl.elastic)
+    return (AutoXECModel if pl.method == "auto" else XECModel)(n=pl.n, elastic=pl.elastic)
+
+
 def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambda: False) -> dict:
     """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...,
     "written": ...}``.  One run at a time per folder (:class:`~xec_nlp.records.FolderLock`);
@@ -304,10 +312,7 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambd
     out = check_folder(out)
     with FolderLock(out, PROG):
         table, store, done = open_outputs(pl, out, resume)
-        solvers = {"xec": XECModel(n=pl.n, elastic=pl.elastic),
-                   "tea": TEAModel(n_profile=pl.n, elastic=pl.elastic)}
-        if pl.method == "meniscus":
-            solvers["xec"] = MeniscusModel(n=pl.n, split=pl.split, elastic=pl.elastic)
+        solvers = {"tea": TEAModel(n_profile=pl.n, elastic=pl.elastic), "xec": xec_solver(pl)}
         timing = {}
         todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
                          for f in pl.rows() for v in pl.values[pl.along])

@@ -87,9 +87,11 @@ def parser():
                       help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
     g = p.add_argument_group("run")
     g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
-    g.add_argument("--method", choices=("profile", "meniscus"), default="profile",
-                   help="XEC transcription: profile (whole free surface meshed) or meniscus "
-                        "(only the foot; n counts its segments)")
+    g.add_argument("--method", choices=("auto", "profile", "meniscus"), default="auto",
+                   help="XEC transcription: auto (the default: the full profile below k = 30, the "
+                        "meniscus with n/4 segments above, where the foot is small), profile "
+                        "(the whole free surface meshed) or meniscus (only the foot; n counts "
+                        "its segments)")
     add_elastic_option(g)
     g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot); both")

@@ -22,8 +22,10 @@ from ..analyse.continuation import continuation
 from ..cache import cache_dir
 from ..model.params import b_over_k_from_poisson
 from ..progress import progress
+from ..solve.api import cached_xec_model
 from ..solve.ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS
 from ..solve.xec_model import XECModel
+from ..transcribe.profile import DEFAULT_CONTACT_POWER
 from ..workers import process_pool
 
 U_POINTS = 101
@@ -52,8 +54,9 @@ def similarity(library_curves: np.ndarray, curve: np.ndarray) -> np.ndarray:
 
 
 def _library_column(w, ks, n, b_over_k):
-    """Continuation in k at one w (runs in a worker process)."""
-    sweep = continuation(ks, w=w, b_over_k=b_over_k, n=n)
+    """Continuation in k at one w (runs in a worker process), on the full profile: every
+    node's profile has the same n + 1 points, and the fits solve on it too."""
+    sweep = continuation(ks, w=w, b_over_k=b_over_k, n=n, solver=cached_xec_model(n))
     return (np.array([s.profile for s in sweep]), np.array([s.energy for s in sweep]),
             np.array([s.success for s in sweep]))
 
@@ -174,7 +177,7 @@ def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
     b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
     key = repr((tuple(np.round(ks, 10)), tuple(np.round(ws, 10)), int(n), round(b_over_k, 12),
                 __version__, sorted(COLD_OPTIONS.items()), sorted(WARM_OPTIONS.items()),
-                sorted(STEP_OPTIONS.items()), XECModel.secant_fraction))
+                sorted(STEP_OPTIONS.items()), XECModel.secant_fraction, DEFAULT_CONTACT_POWER))
     path = os.path.join(cache_dir(), f"library-{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz")
     if os.path.exists(path):
         try:

@@ -98,6 +98,9 @@ class Solution:
     lam_g: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     grading: float = 0.0
+    #: the power of the mesh's grading towards the contact line (1: uniform; see
+    #: :func:`xec_nlp.transcribe.profile.mesh_fractions`)
+    contact_power: float = 1.0
     #: solved with energy terms other than the paper's (:mod:`xec_nlp.model.terms`);
     #: landscape queries then need the model (``model=``)
     custom_terms: bool = False

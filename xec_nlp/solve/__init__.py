@@ -8,10 +8,13 @@ full-profile XEC model (:mod:`.xec_model`), the meniscus model
 (:mod:`.api`).  Knows nothing of sweeps, fits or figures.
 """
 
-from .api import cached_meniscus_model, cached_tea_model, cached_xec_model, solve_tea, solve_xec
+from .api import (cached_auto_model, cached_meniscus_model, cached_tea_model, cached_xec_model,
+                  solve_tea, solve_xec)
+from .auto_model import AutoXECModel
 from .meniscus_model import GelLiftOffError, MeniscusModel
 from .tea_model import TEAModel
 from .xec_model import XECModel
 
-__all__ = ["TEAModel", "XECModel", "MeniscusModel", "GelLiftOffError", "solve_tea", "solve_xec",
-           "cached_xec_model", "cached_tea_model", "cached_meniscus_model"]
+__all__ = ["TEAModel", "XECModel", "MeniscusModel", "AutoXECModel", "GelLiftOffError", "solve_tea",
+           "solve_xec", "cached_xec_model", "cached_auto_model", "cached_tea_model",
+           "cached_meniscus_model"]

@@ -15,10 +15,28 @@ from ..model.params import Params, whole_number
 from ..model.solution import Solution
 from ..model.terms import HERTZ
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS
+from ..transcribe.profile import DEFAULT_CONTACT_POWER
+from .auto_model import AutoXECModel
 from .meniscus_model import MeniscusModel
 from .outcome import check_warm_start
 from .tea_model import TEAModel
 from .xec_model import XECModel
+
+
+#: the transcriptions :func:`solve_xec` offers
+METHODS = ("auto", "profile", "meniscus")
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_auto(n, contact_power, options_items, thread):
+    return AutoXECModel(n=n, contact_power=contact_power, **dict(options_items))
+
+
+def cached_auto_model(n=200, contact_power=DEFAULT_CONTACT_POWER, **options) -> AutoXECModel:
+    """The model ``solve_xec(method="auto")`` and the continuation use (one per thread)."""
+    return _cached_auto(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY),
+                        float(contact_power), tuple(sorted(options.items())),
+                        threading.get_ident())
 
 
 @functools.lru_cache(maxsize=8)
@@ -36,8 +54,8 @@ def cached_meniscus_model(n=100, **options) -> MeniscusModel:
 # Cached per thread too: CasADi's solver objects must not run in two threads
 # at once (a Dask worker runs tasks on several threads of one process).
 @functools.lru_cache(maxsize=16)
-def _cached_xec(n, grading, options_items, thread):
-    return XECModel(n=n, grading=grading, **dict(options_items))
+def _cached_xec(n, grading, contact_power, options_items, thread):
+    return XECModel(n=n, grading=grading, contact_power=contact_power, **dict(options_items))
 
 
 @functools.lru_cache(maxsize=8)
@@ -45,10 +63,12 @@ def _cached_tea(n_profile, elastic, thread):
     return TEAModel(n_profile, elastic=elastic)
 
 
-def cached_xec_model(n=200, grading=0.0, **options) -> "XECModel":
+def cached_xec_model(n=200, grading=0.0, contact_power=DEFAULT_CONTACT_POWER,
+                     **options) -> "XECModel":
     """The XEC model :func:`solve_xec` uses for this mesh and these options
     (built once per thread and reused)."""
     return _cached_xec(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY), float(grading),
+                       float(contact_power),
                        tuple(sorted(options.items())), threading.get_ident())
 
 
@@ -72,7 +92,8 @@ def solve_tea(k, w, s=1.0, *, n_profile=200, elastic="hertz", raise_on_failure=T
     return cached_tea_model(n_profile, elastic).solve(k, w, s, raise_on_failure=raise_on_failure)
 
 
-def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, method="profile",
+def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
+              contact_power=DEFAULT_CONTACT_POWER, method="auto",
               s_gel=None, w_gel=None, s_gf=0.0, elastic="hertz", raise_on_failure=True,
               **options) -> Solution:
     """Equilibrium of the XEC model.
@@ -88,13 +109,18 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
         Profile segments.
     warm_start : Solution, optional
         A previous XEC solution (any mesh) to start from, primal and dual.
-    grading : float
-        Mesh grading (0: uniform; profile method only).
-    method : {"profile", "meniscus"}
+    grading, contact_power : float
+        Linear mesh grading (0: none) and the grading towards the contact line (1:
+        uniform, the default), see :func:`xec_nlp.transcribe.profile.mesh_fractions`;
+        profile method only.
+    method : {"auto", "profile", "meniscus"}
         ``"profile"``: the whole free surface meshed (:func:`~xec_nlp.transcribe.profile.xec_problem`);
         ``"meniscus"``: only the foot meshed, the detach point a variable
         (:mod:`xec_nlp.transcribe.meniscus`; ``n`` is then the meniscus's segments, and far
-        fewer reach a given accuracy, see the README).
+        fewer reach a given accuracy, see the docs); ``"auto"`` (the default): the
+        meniscus with ``n // 4`` segments where the foot is small (``k >= 30``), the
+        profile elsewhere (:class:`~xec_nlp.solve.auto_model.AutoXECModel`).  The
+        Solution's ``method`` says which solved it.
     s_gel, w_gel, s_gf : float, optional
         Gel surface tension, gel adhesion and gel-fluid tension (default ``s``,
         ``w``, 0: the paper's model).  Other values need the meniscus method,
@@ -109,15 +135,15 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
         last iterate with ``success=False``.
     **options
         IPOPT options (for example ``tol=1e-8``).  Models are cached per
-        ``(n, grading, method, options)``, so repeated calls do not rebuild.
+        ``(n, grading, contact_power, method, options)``, so repeated calls do not rebuild.
     """
     params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
     check_warm_start(warm_start)
     if _law(elastic) is not None:
         options = {**options, "elastic": elastic}   # part of the cached model's key
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r} must be one of {METHODS}")
     if params.split:
-        if method not in ("profile", "meniscus"):
-            raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
         if params.incompressible:
             raise ValueError("split gel / fluid surfaces with b = inf: there is no fluid foot; "
                              "the answer is solve_tea(k, w_gel, s_gel)")
@@ -131,9 +157,9 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0, metho
             return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
                                                              raise_on_failure=raise_on_failure)
         model = cached_meniscus_model(n, **options)
-    elif method == "profile":
-        model = cached_xec_model(n, grading, **options)
+    elif method == "profile" or grading:
+        model = cached_xec_model(n, grading, contact_power, **options)
     else:
-        raise ValueError(f"method = {method!r} must be 'profile' or 'meniscus'")
+        model = cached_auto_model(n, contact_power, **options)
     return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)
 

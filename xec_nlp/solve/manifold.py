@@ -41,16 +41,11 @@ import numpy as np
 
 from ..model import geometry
 from ..model.geometry import SPHERE_AREA, SPHERE_VOLUME
+from ..model.limits import young_dupre_height  # noqa: F401  (the bracket's lower end)
 from ..model.params import Params
 from ..model.solution import Solution
 
 PI = math.pi
-
-
-def young_dupre_height(w, s=1.0) -> float:
-    """Cap height of the free drop of volume ``4 pi / 3`` at Young's angle (``k -> 0``)."""
-    r = w / s
-    return ((8.0 - 4.0 * r) / (1.0 + r)) ** (1.0 / 3.0)
 
 
 def _G(t, k, w, s):

@@ -117,6 +117,10 @@ class MeniscusModel:
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
+        """The solver of a step from another meniscus solution.  (Starting IPOPT at the final
+        barrier parameter, as the full profile's steps do, saved 2 of 13 iterations a step at
+        k >= 30 but cost more than it saved on a walk over k = 0.5-50, where more warm steps
+        land on the hugging minimum and are redone cold: measured, not taken.)"""
         return CompiledNLP(self._cold.nlp, merged_options({**COLD_OPTIONS, **WARM_OPTIONS},
                                                           self.options), "meniscus_warm", "sx")
 

@@ -26,6 +26,20 @@ def micro_angle(profile: np.ndarray) -> float:
     return float(np.arctan2(z1 - z0, r0 - r1) + 0.5 * kappa0 * math.hypot(r1 - r0, z1 - z0))
 
 
+#: fewer vertices off the cap than this, and the foot is not resolved (a note says so): with
+#: 20 the free surface's angle at the contact line was 0.45-0.7 degree off Young's, with 30
+#: within 0.3 (k = 1e4 and 1e5, w = 1.95 and 1.99, n = 200)
+MIN_FOOT_VERTICES = 30
+
+
+def foot_vertices(profile, h, R, tol=1e-6) -> int:
+    """Vertices of a profile ``(n + 1, 2)`` off the cap's sphere (by more than ``tol`` R):
+    the foot's resolution."""
+    p = np.asarray(profile)
+    gap = np.hypot(p[:, 0], p[:, 1] - (h - R)) / R - 1.0
+    return int(np.sum(gap > tol))
+
+
 def solution(model, params, compiled, res, n, wall_time, iterations, profile=None) -> Solution:
     """The :class:`Solution` of one IPOPT run ``res`` (:meth:`CompiledNLP.run`) of
     ``compiled``: terms, cap, profile, angles and Laplace pressure from ``x``
@@ -48,9 +62,17 @@ def solution(model, params, compiled, res, n, wall_time, iterations, profile=Non
         contact_angle_micro=micro_angle(profile) if is_xec else macro,
         success=res["success"], status=res["status"], iterations=iterations,
         wall_time=wall_time, x=x, lam_g=res["lam_g"], lam_x=res["lam_x"],
-        grading=nlp.layout.grading, custom_terms=nlp.custom_terms,
+        grading=nlp.layout.grading, contact_power=nlp.layout.contact_power,
+        custom_terms=nlp.custom_terms,
         elastic=nlp.elastic,
     )
+    if nlp.kind == "xec":                 # the full profile: is the foot resolved?
+        feet = foot_vertices(profile, h, R)
+        if 0 < sol.foot_volume and feet < MIN_FOOT_VERTICES:
+            sol.notes.append(f"the foot spans only {feet} of the profile's {sol.n} segments: the "
+                             "free surface's contact angle (contact_angle_micro) and the contact "
+                             "radius are not resolved; solve with method='meniscus' (or 'auto'), "
+                             "or a finer mesh")
     a_max = float(nlp.ubx[nlp.blocks["a"]][0])
     if np.isfinite(a_max) and a >= a_max - 1e-7:
         sol.notes.append(f"the cap's contact radius a = {a:.7g} R0 sits at the bound {a_max:.7g} R0 "
@@ -128,7 +150,8 @@ def _unchecked(sol) -> list:
     return [f"{name} = {values[name]:g} lies outside {lo:g} .. {hi:g}, the range of the "
             f"stability grid on which every solve was checked (scripts/reports/stability.py): check "
             f"the answer on a finer mesh or by a continuation from inside"
-            for name, (lo, hi) in CHECKED.items() if not lo <= values[name] <= hi]
+            for name, (lo, hi) in CHECKED.items()
+            if not lo * (1 - 1e-12) <= values[name] <= hi * (1 + 1e-12)]   # b/k = 1e5 (1 + eps)
 
 
 def finish(sol: Solution, raise_on_failure: bool) -> Solution:

@@ -23,7 +23,7 @@ from ..model.solution import Solution
 from ..model.terms import model_terms
 from ..transcribe import kernels, starts
 from ..transcribe.nlp import MIN_SEGMENTS, NLP
-from ..transcribe.profile import mesh_fractions, xec_layout, xec_problem
+from ..transcribe.profile import DEFAULT_CONTACT_POWER, mesh_fractions, xec_layout, xec_problem
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options
 from .ipopt import merged_options as _ipopt_options, one_solve_at_a_time
 from .outcome import check_warm_start, fold_text, folded
@@ -42,7 +42,10 @@ class XECModel:
     n : int
         Number of profile segments (>= 8).
     grading : float
-        Mesh grading, see :func:`~xec_nlp.transcribe.profile.mesh_fractions` (0: uniform).
+        Linear mesh grading, see :func:`~xec_nlp.transcribe.profile.mesh_fractions` (0: none).
+    contact_power : float
+        Grading towards the contact line, the vertices at ``(j/n)^p`` of the profile's
+        length (default 1: uniform; see :data:`~xec_nlp.transcribe.profile.DEFAULT_CONTACT_POWER`).
     coarse_n : int
         Mesh of the cold first stage (see module docs).
     terms, elastic
@@ -74,14 +77,15 @@ class XECModel:
 
     def __init__(self, n: int = 200, grading: float = 0.0, coarse_n: int = 32,
                  hessian: str = "auto", *, terms=None, elastic=None, step_options=None,
-                 **options):
-        mesh_fractions(n, grading)  # validates n and grading early
+                 contact_power: float = DEFAULT_CONTACT_POWER, **options):
+        mesh_fractions(n, grading, contact_power)  # validates n and the mesh early
         if int(coarse_n) < MIN_SEGMENTS:
             raise ValueError(f"coarse_n = {coarse_n} must be >= {MIN_SEGMENTS}")
         kernels.hessian_mode(hessian)        # validates it early
         self.hessian = hessian
         self.n = int(n)
         self.grading = float(grading)
+        self.contact_power = float(contact_power)
         self.coarse_n = min(int(coarse_n), self.n)
         check_options(options)
         check_options(step_options or {}, "step option")
@@ -92,7 +96,7 @@ class XECModel:
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
-        nlp = xec_problem(self.n, self.grading, self.terms)
+        nlp = xec_problem(self.n, self.grading, self.terms, self.contact_power)
         return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
                            "xec_warm", self.hessian)
 
@@ -107,7 +111,7 @@ class XECModel:
     @functools.cached_property
     def _cold(self) -> CompiledNLP:
         nlp = xec_problem(self.coarse_n, self.grading if self.coarse_n == self.n else 0.0,
-                                   self.terms)
+                          self.terms, self.contact_power)
         return CompiledNLP(nlp, _ipopt_options(COLD_OPTIONS, self.options), "xec_cold", self.hessian)
 
     @functools.cached_property
@@ -120,7 +124,8 @@ class XECModel:
             sizes.append(n)
             n *= 4
         opts = _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options)
-        return [CompiledNLP(xec_problem(m, self.grading, self.terms), opts, f"xec_level_{m}",
+        return [CompiledNLP(xec_problem(m, self.grading, self.terms, self.contact_power), opts,
+                            f"xec_level_{m}",
                             self.hessian)
                 for m in sizes]
 
@@ -172,7 +177,8 @@ class XECModel:
             return self._solve_incompressible(params, t0, raise_on_failure)
         p = _param_vector(self.nlp, params)
         iterations, res, notes, checked = 0, None, [], None  # checked: a warm profile, not folded
-        if warm_start is not None and warm_start.x.size > 3:  # an XEC vector, not a cap
+        if (warm_start is not None and warm_start.x.size > 3     # an XEC vector, not a cap
+                and warm_start.method == "profile"):
             res = self._from_solution(warm_start, p, fix)
             iterations += res["iterations"]
             if res["success"]:
@@ -194,13 +200,14 @@ class XECModel:
 
     def _is_step(self, ws: Solution | None) -> bool:
         """A start from a solution of this very mesh: the step solver's job."""
-        return ws is not None and ws.x.size == self.nlp.nx and ws.grading == self.grading
+        return (ws is not None and ws.x.size == self.nlp.nx and ws.grading == self.grading
+                and ws.contact_power == self.contact_power)
 
     def _from_solution(self, ws: Solution, p, fix):
         """Warm solve from a previous XEC solution, transferred if its mesh differs."""
         if self._is_step(ws):
             return self._step.run(ws.x, p, ws.lam_g, ws.lam_x, fixed=fix)
-        src = xec_layout(ws.n, ws.grading)
+        src = xec_layout(ws.n, ws.grading, ws.contact_power)
         x0, lam_g0 = starts.xec_transfer(src, ws.x, ws.lam_g, self.nlp.layout)
         return self._warm.run(x0, p, lam_g0, fixed=fix)
 

@@ -48,7 +48,7 @@ INEQUALITIES = ("exclusion", "arcs", "monotone")
 
 def meniscus_layout(n: int) -> Layout:
     """Layout of the meniscus transcription with ``n`` segments."""
-    frac = mesh_fractions(n)
+    frac = mesh_fractions(n, contact_power=1.0)       # the foot alone: uniform
     n = int(n)
     blocks = _blocks([("rho", n), ("z", n - 1), ("phi", 1), ("h", 1), ("R", 1), ("a", 1),
                       ("dV", 1)])

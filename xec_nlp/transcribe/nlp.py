@@ -47,8 +47,9 @@ class Layout:
         Variable and constraint blocks.
     fractions : numpy.ndarray or None
         Segment length fractions of an XEC mesh.
-    grading : float
-        The mesh grading that made ``fractions``.
+    grading, contact_power : float
+        The mesh grading and the power of the grading towards the contact line that made
+        ``fractions`` (:func:`xec_nlp.transcribe.profile.mesh_fractions`).
     """
 
     kind: str
@@ -57,6 +58,7 @@ class Layout:
     g_blocks: dict
     fractions: np.ndarray | None = None
     grading: float = 0.0
+    contact_power: float = 1.0
 
     @property
     def nx(self) -> int:

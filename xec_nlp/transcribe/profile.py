@@ -62,37 +62,58 @@ from .nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS, NLP, Layout, _blo
 XEC_CONSTRAINTS = ("volume", "foot", "cap", "segments", "exclusion", "monotone")
 XEC_INEQUALITIES = ("exclusion", "monotone")
 
-def xec_layout(n: int, grading: float = 0.0) -> Layout:
-    """Layout of the XEC problem with ``n`` segments (validates ``n`` and ``grading``)."""
-    frac = mesh_fractions(n, grading)
+#: the default grading of the mesh towards the contact line (:func:`mesh_fractions`): none.
+#: A stiff sphere's foot is a thin ring at the contact line (4 % of the profile at k = 1e4,
+#: 1 % at 1e5): 200 uniform segments give it 4 and 2 vertices, ``contact_power = 2`` 30 and
+#: 20, and errors 50x smaller there (9e-6 against 4.6e-4 at k = 1e4); but near complete
+#: wetting (w = 1.999, b/k = 1e5) its tiny first segments let cold solves at k >= 1e4 fold.
+#: Where the foot is small the default solve takes the meniscus instead
+#: (:mod:`xec_nlp.solve.auto_model`), which resolves it with all its segments.
+DEFAULT_CONTACT_POWER = 1.0
+
+
+def xec_layout(n: int, grading: float = 0.0, contact_power: float = DEFAULT_CONTACT_POWER) -> Layout:
+    """Layout of the XEC problem with ``n`` segments (validates ``n``, ``grading`` and
+    ``contact_power``)."""
+    frac = mesh_fractions(n, grading, contact_power)
     n = int(n)
     blocks = _blocks([("rho", n), ("z", n - 1), ("h", 1), ("R", 1), ("a", 1), ("dV", 1)])
     sizes = {"volume": 1, "foot": 1, "cap": 1, "segments": n - 1, "exclusion": n, "monotone": n}
     return Layout("xec", n, blocks, _blocks([(name, sizes[name]) for name in XEC_CONSTRAINTS]),
-                  frac, float(grading))
+                  frac, float(grading), float(contact_power))
 
 
 
-def mesh_fractions(n: int, grading: float = 0.0) -> np.ndarray:
+def mesh_fractions(n: int, grading: float = 0.0,
+                   contact_power: float = DEFAULT_CONTACT_POWER) -> np.ndarray:
     """Fixed fractions ``f_i`` of the profile length per segment (sum 1).
 
-    ``grading = 0`` is a uniform mesh.  ``grading = g > 0`` makes segments near the
-    contact line (the foot) shorter: ``f_i`` grows linearly from ``1`` to ``1 + g``
-    (relative) from the contact line to the top.
+    ``contact_power = p`` puts the vertices at ``s_j = (j/n)^p`` of the length, from
+    the contact line to the top: ``p = 1`` (the default) is uniform, ``p = 2`` gives
+    the contact line's region ``sqrt`` of its share of the vertices (the first 1 % of
+    the profile gets 10 % of them), where a stiff sphere's foot is (see
+    :data:`DEFAULT_CONTACT_POWER`).  ``grading = g > 0``
+    multiplies the segments by weights growing linearly from ``1`` to ``1 + g`` (relative)
+    from the contact line to the top (``g = 0``: none).
     """
     whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY)
     if not (np.isfinite(grading) and 0.0 <= grading <= 20.0):
         raise ValueError(f"grading = {grading} must lie in [0, 20]")
+    if not (isinstance(contact_power, (int, float)) and 1.0 <= contact_power <= 3.0):
+        raise ValueError(f"contact_power = {contact_power!r} must lie in [1, 3] (1: uniform)")
     n = int(n)
-    weights = 1.0 + grading * (np.arange(n) + 0.5) / n
+    fractions = np.diff((np.arange(n + 1) / n) ** float(contact_power))
+    weights = fractions * (1.0 + grading * (np.arange(n) + 0.5) / n)
     return weights / weights.sum()
 
 
 
-def xec_problem(n: int = 200, grading: float = 0.0, terms=None) -> NLP:
-    """The XEC model discretised with ``n`` profile segments (see module docs);
-    ``terms``: the energy terms (default the paper's, :mod:`xec_nlp.model.terms`)."""
-    layout = xec_layout(n, grading)
+def xec_problem(n: int = 200, grading: float = 0.0, terms=None,
+                contact_power: float = DEFAULT_CONTACT_POWER) -> NLP:
+    """The XEC model discretised with ``n`` profile segments (see module docs and
+    :func:`mesh_fractions`); ``terms``: the energy terms (default the paper's,
+    :mod:`xec_nlp.model.terms`)."""
+    layout = xec_layout(n, grading, contact_power)
     n, frac = layout.n, layout.fractions
     rho_free = ca.SX.sym("rho", n)
     z_free = ca.SX.sym("z", n - 1)
