@@ -95,6 +95,6 @@ def test_meniscus_refuses_what_it_cannot_do():
     assert tea_like.foot_volume == 0 and tea_like.success
     with pytest.raises(ValueError, match="method"):
         xec_nlp.solve_xec(1.0, 1.9, method="spline")
-    with pytest.raises(ValueError, match="model="):
-        from xec_nlp.analyse.landscape import kkt_residuals
-        kkt_residuals(xec_nlp.solve_xec(1.0, 1.9, n=20, method="meniscus"))
+    from xec_nlp.analyse.landscape import kkt_residuals    # its model is found (the cached one)
+    res = kkt_residuals(xec_nlp.solve_xec(1.0, 1.9, n=20, method="meniscus"))
+    assert res["constraint_violation"] < 1e-8 and res["stationarity"] < 1e-6

@@ -52,6 +52,12 @@ class ReferenceSolution:
     terms: dict
 
 
+#: a gradient in (h, R) below which a line search that finds no decrease means the start
+#: already sat at the minimum, to the shooting's own noise (started from a near-exact
+#: solution, k = 30, w = 1.97, the Newton had raised "stalled")
+NOISE_GRADIENT = 1e-6
+
+
 @functools.lru_cache(maxsize=4)
 def _shooting(tol: float):
     """Functions of the meniscus: residuals and energy given (rho0, P, sigma_T; h, R, theta)."""
@@ -78,7 +84,11 @@ def _shooting(tol: float):
         volume - 4.0 / 3.0,
     )
     G = ca.Function("G", [unknown, cap], [residual])
-    rf = ca.rootfinder("rf", "newton", G, {"abstol": 1e-10, "abstolStep": 1e-12, "max_iter": 60, "error_on_fail": True})
+    # residuals to 10x the integrator's tolerance (at 1e-10 they left noise of about 1e-9
+    # in U, above the last decreases of the Newton on (h, R), whose answer then depended on
+    # its start by 1e-9; finer than the integrator's, the rootfinder cannot converge)
+    rf = ca.rootfinder("rf", "newton", G, {"abstol": 10.0 * tol, "abstolStep": 0.1 * tol,
+                                           "max_iter": 60, "error_on_fail": True})
     shape = ca.Function("shape", [unknown, cap], [areaT, zT, top])
     return rf, shape
 
@@ -152,7 +162,17 @@ def solve_reference(k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, st
         return ev(hr, guess, par)
 
     x = np.array([start.h, start.R], dtype=float)
-    out = evaluate(x, guess)
+    try:
+        out = evaluate(x, guess)
+    except RuntimeError:
+        if start.method == "meniscus":
+            raise
+        # a start whose foot the mesh does not resolve can put the shooting out of reach
+        # (k = 1e5 from a 64-segment profile: the integrator ran out of steps)
+        start = MeniscusModel(n=50).solve(k, w, s, params.b)
+        guess = np.asarray(_meniscus_guess(start), dtype=float)
+        x = np.array([start.h, start.R], dtype=float)
+        out = evaluate(x, guess)
     for _ in range(max_newton):
         energy, g, H = float(out[0]), np.asarray(out[1]).ravel(), np.asarray(out[2])
         guess = np.asarray(out[3]).ravel()
@@ -169,6 +189,8 @@ def solve_reference(k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, st
                 pass  # meniscus not found there: shorten the step
             step *= 0.5
         else:
+            if np.max(np.abs(g)) < NOISE_GRADIENT:
+                break        # no decrease left above the shooting's noise: converged to it
             raise RuntimeError(f"reference Newton stalled at h={x[0]}, R={x[1]}, |grad|={np.max(np.abs(g))}")
         x, out = x + step, trial
         if np.max(np.abs(step)) < 1e-13:  # at the integrator's noise floor
