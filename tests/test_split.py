@@ -86,8 +86,10 @@ def test_collapsed_gel_is_flagged():
 def test_split_parameters_are_validated():
     with pytest.raises(ValueError, match="film"):
         xec_nlp.Params(k=1, w=1.9, s_gel=1.3, s_gf=0.1)
+    # w_gel = w = 1.9 >= 2 s_gel: a valid region, the elastic cap holds it (issue 21)
+    assert xec_nlp.Params(k=1, w=1.9, s_gel=0.9).w_gel == 1.9
     with pytest.raises(ValueError, match="w_gel"):
-        xec_nlp.Params(k=1, w=1.9, s_gel=0.9)               # w_gel = w = 1.9 >= 2 s_gel
+        xec_nlp.Params(k=1, w=1.9, s_gel=0.9, w_gel=-1.0)
     with pytest.raises(ValueError, match="s_gf"):
         xec_nlp.Params(k=1, w=1.9, s_gf=-0.1)
     with pytest.raises(ValueError, match="split=True"):
@@ -170,3 +172,20 @@ def test_full_profile_model_refuses_split_values():
     with pytest.raises(ValueError, match="MeniscusModel"):
         xec_nlp.XECModel(n=20).solve(1.0, 1.9, s_gf=0.1)
     assert xec_nlp.XECModel(n=20).solve(1.0, 1.9, s_gel=1.0, w_gel=1.9).success  # the defaults
+
+
+@pytest.mark.parametrize("k", [3.0, 30.0])
+@pytest.mark.parametrize("s_gf", [0.0, 0.05])
+def test_a_gel_adhesion_beyond_twice_its_tension_is_a_valid_region(k, s_gf):
+    """w_gel >= 2 s_gel would be complete wetting for a liquid, but the gel is elastic: its
+    Hertz energy holds the cap.  s_gel = 0.8, w_gel = 1.95 (refused before): the NLP and the
+    meniscus shooting agree to 1e-9, and the dry cap (TEA at w_gel > 2 s_gel) solves too."""
+    sol = xec_nlp.solve_xec(k, 1.95, s_gel=0.8, w_gel=1.95, s_gf=s_gf, n=100)
+    ref = solve_reference(k, 1.95, s_gel=0.8, w_gel=1.95, s_gf=s_gf, tol=1e-13)
+    assert sol.energy == pytest.approx(ref.energy, rel=1e-9)
+    assert sol.h == pytest.approx(ref.h, rel=1e-5)
+    dry = xec_nlp.solve_tea(k, 1.95, 0.8)
+    assert dry.success and dry.energy == pytest.approx(
+        xec_nlp.TEAModel(method="ipopt").solve(k, 1.95, 0.8).energy, rel=1e-10)
+    with pytest.raises(ValueError, match="w_gel = 0.0 must be > 0"):
+        xec_nlp.Params(k=k, w=1.95, s_gel=0.8, w_gel=0.0)

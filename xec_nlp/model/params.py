@@ -92,7 +92,8 @@ class Params:
     k : float
         Rigidity ``K R0 / gamma`` (> 0).
     w : float
-        Adhesion energy ``W / gamma`` (0 < w < 2 s).
+        Adhesion energy ``W / gamma`` (0 < w < 2 s; any w > 0 with ``b = inf``, where the
+        elastic cap alone holds it).
     s : float, default 1
         Surface tension (> 0); 1 in the paper's scaling.
     b : float or None, default None
@@ -127,13 +128,14 @@ class Params:
         w = real_number("w", self.w)
         if w <= 0:
             raise ValueError(f"adhesion w = {w} must be > 0 (valid range 0 < w < 2 s = {2 * s})")
-        if w >= 2 * s:
+        b = DEFAULT_B_OVER_K * k if self.b is None else real_number("b", self.b, allow_inf=True)
+        if w >= 2 * s and not math.isinf(b):
             raise ValueError(
                 f"adhesion w = {w} must be < 2 s = {2 * s}: for w >= 2 s the free fluid "
                 "wets completely (cos(theta) = w/s - 1 >= 1) and spreads without bound, "
-                "so there is no equilibrium"
+                "so there is no equilibrium (with b = inf, no fluid leaves the gel and its "
+                "elasticity holds the cap: TEA allows any w > 0)"
             )
-        b = DEFAULT_B_OVER_K * k if self.b is None else real_number("b", self.b, allow_inf=True)
         if self.b is None and math.isinf(b):
             raise ValueError(f"b = {DEFAULT_B_OVER_K:g} k overflows at k = {k:g}: give b yourself "
                              "(b = inf for an incompressible network)")
@@ -148,9 +150,12 @@ class Params:
         s_gf = 0.0 if self.s_gf is None else real_number("s_gf", self.s_gf)
         if s_gel <= 0:
             raise ValueError(f"gel surface tension s_gel = {s_gel} must be > 0")
-        if w_gel <= 0 or w_gel >= 2 * s_gel:
-            raise ValueError(f"gel adhesion w_gel = {w_gel} must lie in (0, 2 s_gel) = "
-                             f"(0, {2 * s_gel})")
+        if w_gel <= 0:
+            # no upper bound: for a liquid w >= 2 s means complete wetting, but the gel is
+            # elastic and its Hertz energy holds the cap at any w_gel (a minimum exists for
+            # every k > 0; the meniscus shooting and a zone NLP agree at w_gel = 1.95 with
+            # s_gel = 0.8)
+            raise ValueError(f"gel adhesion w_gel = {w_gel} must be > 0")
         if s_gf < 0:
             raise ValueError(f"gel-fluid tension s_gf = {s_gf} must be >= 0")
         if s_gel - s_gf > s + 1e-15:
@@ -178,8 +183,9 @@ class Params:
 
     @property
     def young_angle(self) -> float:
-        """Young–Dupré contact angle of the free fluid [rad], ``cos = w/s - 1``."""
-        return math.acos(self.w / self.s - 1.0)
+        """Young–Dupré contact angle of the free fluid [rad], ``cos = w/s - 1`` (0 where
+        ``w >= 2 s``: complete wetting, possible only without a foot, ``b = inf``)."""
+        return math.acos(min(self.w / self.s - 1.0, 1.0))
 
     def as_vector(self) -> list[float]:
         """``[k, w, s, b]``: the order of the NLP parameter vector ``p``."""

@@ -64,14 +64,18 @@ def cap_deficit(k, w, s=1.0, max_iter=200):
     the iterations spent: Newton's method in ``log u``, safeguarded by bisection, to a
     relative 1e-8, then Newton steps in ``u`` to rounding."""
     r = w / s
-    hi = math.log(12.0 * r / (1.0 + r))          # the Young-Dupre drop: F <= 0 there
-    # JKR's contact (u = 3 h a^2 ~ 6 a^2, a^3 = 6 pi w / k) as the first guess
-    t = min(hi, math.log(6.0 * (6.0 * PI * w / k) ** (2.0 / 3.0)))
+    # the Young-Dupre drop (F <= 0 there); for w >= 2 s there is none, and F -> -inf as the
+    # cap flattens (u -> 8): the elastic energy alone holds it
+    hi = math.log(min(12.0 * r / (1.0 + r), 8.0 * (1.0 - 1e-12)))
+    # JKR's contact (u = 3 h a^2 ~ 6 a^2, a^3 = 6 pi w / k) as the first guess, inside
+    # the bracket (at a flattened cap's end F and its slope are huge)
+    t = min(hi - 1e-3, math.log(6.0 * (6.0 * PI * w / k) ** (2.0 / 3.0)))
     lo = t
     for _ in range(200):                         # a lower end with F > 0 (F -> pi w as u -> 0)
         if _G(lo, k, w, s)[0] > 0.0:
             break
         lo -= 2.0
+    previous = hi - lo
     for it in range(1, max_iter + 1):
         F, dF = _G(t, k, w, s)
         if F > 0.0:
@@ -82,7 +86,10 @@ def cap_deficit(k, w, s=1.0, max_iter=200):
         if abs(step) <= 1e-8 or hi - lo <= 1e-15 * max(1.0, abs(t)):
             break
         new = t - step
-        t = new if lo < new < hi else 0.5 * (lo + hi)   # left the bracket: bisect
+        if lo < new < hi and abs(step) < 0.5 * previous:
+            t, previous = new, abs(step)
+        else:                                    # out of the bracket, or too slow: bisect
+            t, previous = 0.5 * (lo + hi), 0.5 * (hi - lo)
     # polish in u itself (the spacing of doubles near t = log u ~ -460 is 6e-14 in u/u)
     u = math.exp(t - step)
     for polish in range(1, 4):
