@@ -33,6 +33,11 @@ from .xec_model import XECModel
 
 #: cap contact radius [R0] below which a split-surface solution counts as lifted off
 LIFT_OFF = 1e-3
+#: a foot [R0^3] below this on the coarse meniscus has vanished: with split surfaces the
+#: footed states then lead into the dry cap, and refining them is degenerate (dV -> 0 on
+#: the bound: 293 iterations at 48 segments, 113 s in all at n = 400 for
+#: k = 0.3, s_gf = 0.2, where the coarse stage already gave dV = 4e-15)
+VANISHED = 1e-10
 
 
 class GelLiftOffError(ValueError):
@@ -146,6 +151,8 @@ class MeniscusModel:
             res = stages[0].run(meniscus.guess_from_profile(layout, first.profile, first.h, first.R,
                                                             first.a, first.foot_volume), p)
             iterations += res["iterations"]
+            if self.split and res["success"] and layout.scalar(res["x"], "dV") < VANISHED:
+                return None, iterations      # the foot vanishes: the footed states end in the dry cap
             for solver in stages[1:]:
                 if not res["success"]:
                     break
@@ -202,6 +209,8 @@ class MeniscusModel:
         if res is None or not res["success"] or self._arcs_bind(res):
             sequenced, its = self._cold_path(params, p)
             res, iterations = sequenced, iterations + its
+        if res is None:
+            return _finish(self._against_dry_cap(None, params), raise_on_failure)
         layout = self.nlp.layout
         sol = _solution("xec", params, self._cold, res, self.n, time.perf_counter() - t0,
                         iterations, profile=meniscus.full_profile(layout, res["x"]))
@@ -225,18 +234,24 @@ class MeniscusModel:
         return _finish(sol, raise_on_failure)
 
     def _against_dry_cap(self, sol, params):
-        """The dry cap (no foot) is the TEA model with the gel's tensions."""
+        """The dry cap (no foot) is the TEA model with the gel's tensions; ``sol`` None: the
+        footed states lead into it (their foot vanished)."""
         dry = self._dry.solve(params.k, params.w_gel, params.s_gel)
         # a foot can grow from the dry cap's edge only if theta + theta_gel is below the
         # cap's own contact angle; otherwise the dry cap is a local minimum too
         dry_stable = params.young_angle + params.gel_angle >= dry.contact_angle_macro
-        if sol.success and sol.energy <= dry.energy:
+        if sol is None:
+            note = ("the footed states lead into it: on the coarse meniscus the foot vanishes "
+                    f"(dV < {VANISHED:g})")
+            sol = dry                                     # (for the note below)
+        elif sol.success and sol.energy <= dry.energy:
             if dry_stable:
                 sol.notes.append(f"the dry cap (no foot) is a local minimum too, at U = "
                                  f"{dry.energy:.8g} ({dry.energy - sol.energy:.3g} higher)")
             return sol
-        note = ("no footed state converged" if not sol.success else
-                f"a footed state at U = {sol.energy:.8g} lies above it")
+        else:
+            note = ("no footed state converged" if not sol.success else
+                    f"a footed state at U = {sol.energy:.8g} lies above it")
         if not dry_stable:
             note += ("; but theta + theta_gel < the dry cap's angle, so a foot should grow: "
                      "treat this result with suspicion")
