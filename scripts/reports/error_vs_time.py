@@ -1,13 +1,15 @@
 """Error against run time (issue #6).
 
-For n in {25, 50, 100, 200, 400, 800, 1600} and k in {0.1, 1, 10, 100}
+For n in {25, 50, 100, 200, 400, 800, 1600} and k in {0.1, 1, 100, 1e4}
 (w = 1.95, b = 3k): error of U, h, R and the contact radius against the
 continuum reference (meniscus shooting, cross-checked by Richardson
 extrapolation of the NLP), against wall time, for cold solves, warm-started
 solves (from the solution at 1.1 k) and, side by side, IPOPT with a
 limited-memory quasi-Newton Hessian instead of the exact one (n <= --qn-max),
-plus graded meshes (shorter segments in the foot), one of them with a
-16-segment first stage, and the meniscus-only method (``--meniscus-max``).  Writes error_vs_time.md,
+plus graded meshes (shorter segments in the foot: linear weights, one of them with a
+16-segment first stage, and the power-law grading towards the contact line,
+``contact_power = 2``), the meniscus-only method (``--meniscus-max``) and the default
+``method="auto"`` (the profile below k = 30, the meniscus with n/4 segments above).  Writes error_vs_time.md,
 error_vs_time.csv and error_vs_time.png.
 
     python -m scripts.reports.error_vs_time --out accuracy_out
@@ -20,6 +22,7 @@ import os
 import numpy as np
 
 import xec_nlp
+from xec_nlp.solve.auto_model import AutoXECModel
 from xec_nlp.solve.meniscus_model import MeniscusModel
 
 from scripts._shared import timed
@@ -27,7 +30,7 @@ from xec_nlp.progress import progress
 from xec_nlp.analyse.reference import solve_reference
 
 NS = [25, 50, 100, 200, 400, 800, 1600]
-KS = [0.1, 1.0, 10.0, 100.0]
+KS = [0.1, 1.0, 100.0, 1e4]
 
 
 
@@ -48,6 +51,7 @@ def main(argv=None):
     refs = {k: solve_reference(k, 1.95, tol=1e-13) for k in args.ks}
     methods = [("exact", {}, 0.0), ("graded", {}, args.grading),
                ("graded-4, coarse 16", {"coarse_n": 16}, 4.0),
+               ("contact-graded (power 2)", {"contact_power": 2.0}, 0.0),
                ("quasi-Newton", {"hessian_approximation": "limited-memory", "max_iter": 3000,
                                  "tol": 1e-9}, 0.0)]
     with open(os.path.join(args.out, "error_vs_time.csv"), "w", newline="") as fh:
@@ -55,13 +59,14 @@ def main(argv=None):
                   "err_h", "err_R", "err_contact_radius"]
         writer = csv.DictWriter(fh, fieldnames=fields)
         writer.writeheader()
-        methods.append(("meniscus", {}, 0.0))
+        methods += [("meniscus", {}, 0.0), ("auto", {}, 0.0)]
         runs = [(method, opts, grading, n) for method, opts, grading in methods for n in args.ns
                 if not (method == "quasi-Newton" and n > args.qn_max)
                 and not (method == "meniscus" and n > args.meniscus_max)]
         with progress(total=len(runs) * len(args.ks), desc="error vs time") as bar:
             for method, opts, grading, n in runs:
                 model = (MeniscusModel(n=n) if method == "meniscus" else
+                         AutoXECModel(n=n) if method == "auto" else
                          xec_nlp.XECModel(n=n, grading=grading, **opts))
                 for k in args.ks:
                     bar.update(1)
@@ -153,11 +158,12 @@ def plot(rows, refs, args):
     import matplotlib
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = plt.subplots(figsize=(7.5, 6.2))
     colors = dict(zip(refs, plt.cm.tab10.colors))
     styles = {("exact", "cold"): "-o", ("exact", "warm"): ":o", ("graded", "cold"): "--s",
-              ("graded-4, coarse 16", "cold"): "-D",
-              ("quasi-Newton", "cold"): "-.^", ("meniscus", "cold"): "-*"}
+              ("graded-4, coarse 16", "cold"): "-D", ("contact-graded (power 2)", "cold"): "--v",
+              ("quasi-Newton", "cold"): "-.^", ("meniscus", "cold"): "-*",
+              ("auto", "cold"): "-P"}
     for (method, start), style in styles.items():
         for k in refs:
             sel = sorted((r for r in rows if r["method"] == method and r["start"] == start and r["k"] == k),
@@ -171,7 +177,8 @@ def plot(rows, refs, args):
     ax.set_xlabel("wall time of one solve [s]")
     ax.set_ylabel("relative error of U")
     ax.set_title("XEC: error against run time (w = 1.95, b = 3k)")
-    ax.legend(fontsize=7, ncol=2)
+    # below the axes: inside, the legend hid the fastest runs of the lower right
+    ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
     fig.tight_layout()
     fig.savefig(os.path.join(args.out, "error_vs_time.png"), dpi=120)
     plt.close(fig)
