@@ -208,7 +208,7 @@ def test_real_photographs():
 def test_default_library_is_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("XEC_NLP_CACHE", str(tmp_path))
     a = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)
-    files = list(tmp_path.iterdir())
+    files = list(tmp_path.glob("library-*"))     # (compiled kernels may be cached there too)
     assert len(files) == 1 and files[0].suffix == ".npz"
     b = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)
     assert np.array_equal(a.profiles, b.profiles)

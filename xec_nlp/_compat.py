@@ -34,7 +34,8 @@ MOVED = {
     "landscape": ("analyse.landscape",),
     "bands": ("analyse.bands",),
     "reference": ("analyse.reference",),
-    "fitting": ("measure.edges", "measure.fit", "measure.library", "measure.synthetic"),
+    "fitting": ("measure.edges", "measure.fit", "measure.objective", "measure.library",
+                "measure.synthetic"),
 }
 
 

@@ -78,6 +78,9 @@ class Table:
     resume : bool
         Keep the rows already there (dropping a torn last line); otherwise start
         a new file.
+    keep : callable, optional
+        On resume, ``keep(rows)`` returns the rows to keep (rows of a unit of work
+        that was cut off half-way, say); the file is rewritten without the others.
     durable : bool
         ``fsync`` after each row (an interruption of the machine, not only of
         the process, then loses nothing written).
@@ -87,18 +90,24 @@ class Table:
     rows : list of dict
         The rows already in the file when it was opened (``resume``), as strings.
     dropped : int
-        Torn lines dropped on opening (0 or 1).
+        Rows dropped on opening: a torn line, and those ``keep`` left out.
     """
 
-    def __init__(self, path, fields, resume=False, durable=True):
+    def __init__(self, path, fields, resume=False, durable=True, keep=None):
         self.path, self.fields, self.durable = str(path), tuple(fields), durable
         if os.path.isdir(self.path):
             raise OutputError(f"{self.path} is a folder, not a CSV file: remove or rename it")
         self.rows, self.dropped = ([], 0)
         if resume and os.path.exists(self.path):
-            self.rows, self.dropped, keep = _read_rows(self.path, self.fields)
+            self.rows, self.dropped, size = _read_rows(self.path, self.fields)
             with open(self.path, "r+b") as fh:
-                fh.truncate(keep)
+                fh.truncate(size)
+            if keep is not None:
+                kept = keep(self.rows)
+                if len(kept) < len(self.rows):
+                    self.dropped += len(self.rows) - len(kept)
+                    self.rows = kept
+                    self._rewrite()
         elif os.path.exists(self.path):
             os.remove(self.path)
         self._fh = open(self.path, "a", newline="")
@@ -106,6 +115,18 @@ class Table:
         if self._fh.tell() == 0:
             self._writer.writerow(self.fields)
             self._flush()
+
+    def _rewrite(self):
+        """The file anew with the header and ``self.rows`` (written aside, then renamed)."""
+        tmp = self.path + ".rewrite"
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.writer(fh, lineterminator="\n")
+            writer.writerow(self.fields)
+            for row in self.rows:
+                writer.writerow([_cell(row.get(name, "")) for name in self.fields])
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
 
     def append(self, row: dict) -> None:
         """Write one row (missing columns empty, extra keys ignored), flushed at once."""

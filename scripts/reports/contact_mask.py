@@ -9,7 +9,7 @@
 
 Rendered side views (``measure.synthetic.render_side_view``, 16 bit, grey glass
 0.6, noise draws 0-3) of profiles solved at n = 400, fitted with the test
-library (k 0.05-500, w 1.0-1.98) and the default fit model (n = 100), with every
+library (k 0.05-500, w 0.1-1.98) and the default fit model (n = 100), with every
 edge point and with the default contact mask (the points within 2 px, and
 within 5 % of R0, of each contact left out).  Prints a markdown table: R0 in
 pixels, the w error (min..max and mean over the draws), the median w sigma,

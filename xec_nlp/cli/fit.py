@@ -1,8 +1,9 @@
 """``xec-fit``: fit the XEC model to side views of adhered spheres.  Room: *CLI*.
 
-Reads CSV edge files or images, fits each (:mod:`xec_nlp.measure`), appends a
-row per file to ``fits.csv`` as it finishes, draws an overlay per file and,
-with ``--population``, the material's gamma and W.
+Reads CSV edge files or images (fields of view with any number of spheres, TIFF
+stacks), fits each sphere (:mod:`xec_nlp.measure`), appends its row to ``fits.csv``
+as it finishes, draws an overlay per file, a time series per stack and a contact
+sheet of every sphere fitted, and, with ``--population``, the material's gamma and W.
 """
 
 from __future__ import annotations
@@ -28,21 +29,25 @@ def _fit_parser():
     p = Parser(
         prog=PROG, epilog=EXIT_CODES + "; 1 also when some file could not be fitted",
         description="Fit the XEC model (k, w, R0) to side views of adhered spheres: CSV files of "
-                    "edge points (columns x, z) or images (PNG, TIFF, BMP, JPEG). Writes fits.csv "
-                    "(one row per file, as each finishes) and an overlay PNG per file; with --population "
-                    "and --K, the material's surface tension gamma and work of adhesion W.")
+                    "edge points (columns x, z) or images (PNG, TIFF, BMP, JPEG; every sphere "
+                    "on the glass of a field of view; a multi-page TIFF is a stack of frames, "
+                    "each warm-started from the last). Writes fits.csv (one row per sphere and "
+                    "frame, as each finishes), an overlay PNG per file, a time series per stack "
+                    "and contact_sheet.png; with --population and --K, the material's surface "
+                    "tension gamma and work of adhesion W.")
     p.add_argument("files", nargs="+", help="CSV edge files or images")
     p.add_argument("--unit", default="um", choices=tuple(UNITS),
                    help="length unit of CSV coordinates and of --pixel-size (default um)")
     p.add_argument("--pixel-size", type=float,
-                   help="pixel size of the images, in --unit (1 nm .. 1 mm)")
+                   help="pixel size of the images, in --unit (1 nm .. 1 mm); default: read from "
+                        "a TIFF's ImageJ or OME metadata (needed for other images)")
     p.add_argument("--contact-mask-px", type=float, default=None, metavar="PX",
                    help="images: leave out the edge within PX pixels of each contact, at most 5 %% "
                         "of R0 (default 2, 8 on a glass lighter than the sphere; 0 keeps all)")
     p.add_argument("--z-down", choices=("auto", "yes", "no"), default="auto",
                    help="CSV z points down (image rows)? default: detected")
     p.add_argument("--library", help="profile library .npz (default: the cached default library, "
-                                     "k 0.05-500, w 1.0-1.98)")
+                                     "k 0.05-500, w 0.1-1.98)")
     p.add_argument("--gamma", type=float, help="surface tension [N/m]: K [Pa] and W [N/m] per file")
     p.add_argument("--population", action="store_true",
                    help="fit gamma and W of the material from all files (needs --K)")
@@ -118,9 +123,13 @@ def main(argv=None) -> int:
                          else f"{path} is not a file")
     files = unique_paths(args.files)
     images = [f for f in files if is_image(f)]
-    if images and not (args.pixel_size and math.isfinite(args.pixel_size) and args.pixel_size > 0):
-        parser.error("--pixel-size (> 0, in --unit) is needed for images")
-    if images:
+    untagged = [f for f in images if not f.lower().endswith((".tif", ".tiff"))]
+    if args.pixel_size is None and untagged:
+        parser.error(f"--pixel-size (in --unit) is needed for {untagged[0]} (only TIFF files "
+                     "can state their pixel size)")
+    if args.pixel_size is not None and not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
+        parser.error(f"--pixel-size = {args.pixel_size} must be > 0 (in --unit)")
+    if images and args.pixel_size is not None:
         from ..measure.image import check_pixel_size
         try:                 # the fit's own check, said in CLI terms before any file is read
             check_pixel_size(args.pixel_size, UNITS[args.unit])
@@ -151,21 +160,20 @@ def main(argv=None) -> int:
         options["contact_mask_px"] = args.contact_mask_px
     overlays = overlay_names(files)
 
+    tiles = []
+
     def report(res):
-        if res.error is not None:
-            print(f"| {res.path} | - | - | - | - | error: {res.error} |")
-            return
-        fit = res.fit
-        note = "; ".join([fit.message] + fit.warnings)
-        print(f"| {res.path} | {fit.k:.4g} ± {fit.k_std:.2g} | {fit.w:.4f} ± {fit.w_std:.2g} | "
-              f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.residual_rms / max(fit.noise, 1e-300):.2f} | {note} |")
-        if fit.physical:
-            print(f"|   | K = {fit.physical['K_Pa']:.4g} Pa | W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
-        _overlay(fit, res.path, os.path.join(out, overlays[res.path]))
+        for row in res.rows:
+            if str(row.get("message", "")).startswith(("error", "refused")):
+                print(f"| {res.path} | {row.get('frame', '')} | {row.get('sphere', '')} | - | - | - | - | "
+                      f"{row['message']} |")
+        for fit in res.fits:
+            print(_table_line(res.path, fit))
+        _draw(res, out, overlays, tiles)
 
     with FolderLock(out, PROG), interruptible(PROG) as stop:
-        print(f"| file | k | w | R0 [{args.unit}] | rms / noise | note |")
-        print("|---|---|---|---|---|---|")
+        print(f"| file | frame | sphere | k | w | R0 [{args.unit}] | misfit | note |")
+        print("|---|---|---|---|---|---|---|---|")
         run = functools.partial(fit_files, files, library, csv_path, resume=args.resume,
                                 on_result=report, stop=stop, **options)
         if args.dask:
@@ -176,8 +184,10 @@ def main(argv=None) -> int:
                 results = run(executor=pool)
         else:
             results = run()
-    fits = [r.fit for r in results if r.fit is not None]
-    status = 1 if any(r.error for r in results) else 0
+        _contact_sheets(tiles, out)
+    fits = [f for r in results for f in r.fits]
+    status = 1 if any(str(row.get("message", "")).startswith("error")
+                      for r in results for row in r.rows) else 0
     if args.population:
         if not fits:
             print("xec-fit: no fit succeeded: no population fit", file=sys.stderr)
@@ -196,28 +206,85 @@ def main(argv=None) -> int:
     return status
 
 
-def _overlay(fit, source, path):
-    """The model over the raw edge points (and over the image, for images)."""
+def _table_line(path, fit):
+    k = (f"< {fit.k_upper_95:.3g} (95 %)" if "k_bound" in fit.flags
+         else f"{fit.k:.4g} ± {fit.k_std:.2g}")
+    note = "; ".join([fit.message] + fit.warnings)
+    line = (f"| {path} | {fit.frame} | {fit.sphere} | {k} | {fit.w:.4f} ± {fit.w_std:.2g} | "
+            f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.misfit:.2f} | {note} |")
+    if fit.physical:
+        line += (f"\n|   |   |   | K = {fit.physical['K_Pa']:.4g} Pa | "
+                 f"W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
+    return line
+
+
+def _pyplot():
     import matplotlib
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
     import matplotlib.pyplot as plt
+    return plt
+
+
+#: spheres per contact-sheet page
+SHEET_TILES = 48
+
+
+def _draw(res, out, overlays, tiles):
+    """The overlay of a file (its last frame's field), a stack's time series and the
+    contact-sheet tiles of its spheres."""
+    plt = _pyplot()
     from .. import plotting
-    emap = fit.edge_map
-    if emap is not None:
-        ax = plotting.plot_edge_map(emap, image=source, fit=fit)
-    else:
-        fig, ax = plt.subplots(figsize=(6, 3.5))
-        e = fit.edge
-        ax.plot(e.points[:, 0], e.points[:, 1], ".", ms=1.5, color="0.3", label="edge points (levelled)")
-        curve = fit.model_curve()
-        ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1.2,
-                label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.4g}±{fit.w_std:.2g}")
-        ax.set_xlim(e.points[:, 0].min(), e.points[:, 0].max())
-        ax.set_aspect("equal")
-        ax.legend(fontsize=7)
-    ax.figure.tight_layout()
-    ax.figure.savefig(path, dpi=120)
-    plt.close(ax.figure)
+    if not res.fits and not res.fields:
+        return
+    name = os.path.join(out, overlays[res.path])
+    if res.fields:
+        from ..measure.microscope import open_recording
+        rec = open_recording(res.path)
+        frame, ff = res.fields[-1]
+        image = rec.frame(frame if frame != "" else 0)
+        ax = plotting.plot_field(ff, image=image)
+        if frame != "":
+            ax.set_title(f"frame {frame} of {rec.frames}" + (f"; {ax.get_title()}" if ax.get_title() else ""),
+                         fontsize=7)
+        _save(ax.figure, name)
+        for fit in res.fits:
+            f = fit.frame if fit.frame != "" else 0
+            tiles.append(plotting.sphere_tile(fit, rec.frame(f), os.path.basename(res.path)))
+        if rec.frames > 1 and res.fits:
+            _save(plotting.plot_time_series(res.fits), name.replace("_fit.png", "_series.png"))
+        return
+    fit = res.fits[0]
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    e = fit.edge
+    ax.plot(e.points[:, 0], e.points[:, 1], ".", ms=1.5, color="0.3", label="edge points (levelled)")
+    curve = fit.model_curve()
+    ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1.2,
+            label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.4g}±{fit.w_std:.2g}")
+    ax.set_xlim(e.points[:, 0].min(), e.points[:, 0].max())
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7)
+    _save(fig, name)
+
+
+def _save(fig, path):
+    plt = _pyplot()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _contact_sheets(tiles, out):
+    """``contact_sheet.png`` (and ``contact_sheet-2.png``, ...) of every sphere fitted."""
+    if not tiles:
+        return
+    from .. import plotting
+    pages = [tiles[i:i + SHEET_TILES] for i in range(0, len(tiles), SHEET_TILES)]
+    for number, page in enumerate(pages, start=1):
+        title = (f"{len(tiles)} spheres fitted in this run; flagged ones framed"
+                 + (f" (page {number} of {len(pages)})" if len(pages) > 1 else ""))
+        fig = plotting.plot_contact_sheet(page, title=title)
+        suffix = "" if number == 1 else f"-{number}"
+        _save(fig, os.path.join(out, f"contact_sheet{suffix}.png"))
 
 
 if __name__ == "__main__":

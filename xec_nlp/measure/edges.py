@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .substrate import circle_fit, kdtree, line_frame, find_substrate, highest_line
+from .substrate import circle_fit, find_substrate, given_substrate, highest_line, kdtree, line_frame
 
 MIN_POINTS = 30
 
@@ -65,6 +65,9 @@ class LevelledEdge:
         and on which sides glass is seen.
     n_input, n_rejected : int
         Points given, and points dropped as strays or as lying below the glass.
+    top_noise : float
+        Scatter of the cap's upper half about its circle (input unit): the noise of
+        the edge where it is clean, whatever the glass looks like.
     warnings : list of str
         Reasons to doubt the result (empty when all is well).
     """
@@ -85,6 +88,13 @@ class LevelledEdge:
     n_input: int
     n_rejected: int
     warnings: list = field(default_factory=list)
+    top_noise: float = math.nan
+
+    @property
+    def clean_noise(self) -> float:
+        """The edge's noise where it is clean: the smaller of the glass's scatter about its
+        line and the cap top's about its circle (a ragged glass band does not count)."""
+        return float(np.nanmin([self.noise, self.top_noise]))
 
     def to_input_frame(self, points: np.ndarray) -> np.ndarray:
         """Map levelled ``(x, z)`` back to the input's frame (for overlays)."""
@@ -168,6 +178,20 @@ def level_edge(x, z, *, z_down: bool | None = None, max_tilt_deg: float = 8.0, r
     return edge
 
 
+def level_on_line(x, z, tilt, offset, sigma) -> LevelledEdge:
+    """Level edge points (z up) on a glass line found elsewhere: ``tilt`` [rad] and
+    ``offset`` (a point on the line) in the frame of the points, ``sigma`` the glass's
+    scatter about it (a field of view's line, :mod:`~xec_nlp.measure.field`).  The
+    rest is :func:`level_edge`'s: strays, the sphere above the line, its cap."""
+    given = _validate(x, z)
+    raw = given[far_strays(given) == 0]
+    if len(raw) < MIN_POINTS:
+        raise ValueError(f"too few points ({len(raw)}) after dropping far strays")
+    edge = _assemble(raw, raw.copy(), given_substrate(raw, tilt, offset, sigma), False)
+    edge.n_input, edge.n_rejected = len(given), edge.n_rejected + len(given) - len(raw)
+    return edge
+
+
 def far_strays(points, reach=2.0, quantile=0.01) -> np.ndarray:
     """1 for the points far outside the bulk of the edge, 0 for the others.
 
@@ -217,6 +241,8 @@ def _assemble(raw, pts, sub, z_down) -> LevelledEdge:
     if top.sum() < 5:
         raise ValueError("the cap is not resolved: fewer than 5 edge points in its upper half")
     cx, cz, radius = circle_fit(xs[top], zs[top])
+    off = np.hypot(xs[top] - cx, zs[top] - cz) - radius
+    top_noise = 1.4826 * float(np.median(np.abs(off - np.median(off))))
     apex = cz + radius
     if not (np.isfinite(apex) and apex > 0 and radius > 0):
         raise ValueError("the cap is not resolved: no circle fits the upper half of the sphere")
@@ -240,7 +266,7 @@ def _assemble(raw, pts, sub, z_down) -> LevelledEdge:
                         R0_guess=float(R0_guess), noise=float(sub["sigma"]), tilt=float(tilt),
                         offset=np.asarray(offset, dtype=float), z_down=z_down, sides=sides,
                         glass_sides=glass_sides, n_input=len(raw), n_rejected=int((~keep).sum()),
-                        warnings=warnings)
+                        warnings=warnings, top_noise=top_noise)
 
 
 def near_contacts(edge: LevelledEdge, radius: float) -> np.ndarray:

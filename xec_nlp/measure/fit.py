@@ -3,19 +3,23 @@
 Room: *measurement* (one fit).  Input: a :class:`~xec_nlp.measure.edges.LevelledEdge`
 (or raw points, levelled first) and a profile library for the start.
 
-Model of the data: the solved profile ``(rho, z)`` [R0] scaled by ``R0``,
-its axis at ``x = x_axis``, plus the glass line; the levelled points may
-still be off by a small offset ``z0`` and tilt ``t`` of the glass.  The six
-parameters ``theta = (log k, w, log R0, x_axis, z0, t)`` minimise the
-length-weighted sum of squared signed distances of the points to that curve
-by Levenberg–Marquardt; each evaluation with new ``(k, w)`` is an XEC solve
-warm-started from the last, the other four need no solve.  The library only
-supplies the start: any ``(k, w)`` the model accepts can come out.  Points
-farther than ``6 sigma`` from the fitted curve (stray points, dirt, the end
-of a needle) are dropped and the fit repeated.
+Model of the data (:mod:`~xec_nlp.measure.objective`): the solved profile scaled by
+``R0``, its axis at ``x = axis``, plus the glass line, off by a small offset ``z0`` and
+tilt of the glass; ``theta = (log k, w, log R0, axis, z0, tilt)`` minimises the
+length-weighted squared distances by Levenberg–Marquardt, each new ``(k, w)`` an XEC
+solve warm-started from the last.  The library only supplies the start
+(:mod:`~xec_nlp.measure.start`): any ``(k, w)`` the model accepts can come out.  Points
+farther than ``6 sigma`` from the fitted curve (strays, dirt, the end of a needle) are
+dropped and the fit repeated; when more than :data:`DROP_LIMIT` of them go, the misfit
+exceeds :data:`MISFIT_LIMIT` or the fit leaves the library, the next-best starts are
+tried and the fit with the lowest capped cost over *all* points kept.
 
-Uncertainties: a heteroscedasticity- and autocorrelation-consistent (HAC) sandwich
-covariance along the edge, :mod:`~xec_nlp.measure.uncertainty`.
+Uncertainties (:mod:`~xec_nlp.measure.uncertainty`): the HAC sandwich covariance
+along the edge, plus the shift of the parameters that moving the whole edge along its
+normal by ``edge_position`` gives (where an outline sits is uncertain by a fraction of
+a pixel: the image fit uses :data:`~xec_nlp.measure.image.EDGE_POSITION_PX`), widened
+by the misfit when the residuals exceed the edge's clean noise.  A ``k`` that runs to
+the liquid limit is reported as a 95 % upper bound.
 """
 
 from __future__ import annotations
@@ -29,63 +33,16 @@ from ..model.params import real_number
 from ..solve.xec_model import XECModel
 from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
-from .uncertainty import hac_covariance
+from .objective import W_RANGE, Objective, jacobian, levenberg_marquardt, residuals
+from .start import library_starts
+from .uncertainty import covariance, k_upper_bound
 
-PARAMS = ("log_k", "w", "log_R0", "axis", "z0", "tilt")
-W_RANGE = (0.02, 1.998)
-SUBSTRATE_REACH = 50.0   # the glass line in the model extends this far [R0]
-
-
-def _extended(profile, reach=SUBSTRATE_REACH):
-    """Model curve [R0]: the glass from ``rho = reach`` to the contact line, then the profile."""
-    return np.vstack([[profile[0, 0] + reach, 0.0], profile])
-
-
-def project(points: np.ndarray, polyline: np.ndarray):
-    """Signed distance of each point ``(N, 2)`` to a polyline ``(M, 2)`` and
-    the arclength of its foot point.  The sign is positive on the right of the
-    direction of travel: outside (in the air) for a curve that runs along the
-    glass to the contact line and up the profile to the apex.  N x M matrix
-    products, no ``(N, M, 2)`` temporaries."""
-    a, ab = polyline[:-1], np.diff(polyline, axis=0)
-    ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-    dot = points @ ab.T - np.sum(a * ab, axis=1)
-    pa2 = np.sum(points**2, axis=1)[:, None] - 2.0 * points @ a.T + np.sum(a * a, axis=1)
-    t = np.clip(dot / ab2, 0.0, 1.0)
-    d2 = pa2 - 2.0 * t * dot + t * t * ab2
-    j = np.argmin(d2, axis=1)
-    rows = np.arange(len(points))
-    tj = t[rows, j]
-    foot = a[j] + tj[:, None] * ab[j]
-    rel = points - foot
-    cross = ab[j, 0] * rel[:, 1] - ab[j, 1] * rel[:, 0]
-    dist = np.sqrt(np.maximum(d2[rows, j], 0.0))
-    seg_len = np.sqrt(ab2)
-    s = np.concatenate([[0.0], np.cumsum(seg_len)])[j] + tj * seg_len[j]
-    return np.where(cross > 0, -dist, dist), s
-
-
-def curve_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
-    """Unsigned distance from each point ``(N, 2)`` to the polyline ``(M, 2)``."""
-    return np.abs(project(points, polyline)[0])
-
-
-def _frame(points, theta):
-    """Levelled points -> model frame [input units]: shifted to the axis and
-    the glass, and turned by the residual tilt."""
-    _, _, _, axis, z0, tilt = theta
-    c, s = math.cos(tilt), math.sin(tilt)
-    x, z = points[:, 0] - axis, points[:, 1] - z0
-    return np.column_stack([c * x + s * z, -s * x + c * z])
-
-
-def _residuals(points, sq_weights, theta, profile):
-    """Weighted signed distances [input units] and the foot arclengths."""
-    R0 = math.exp(theta[2])
-    p = _frame(points, theta)
-    folded = np.column_stack([np.abs(p[:, 0]), p[:, 1]]) / R0
-    d, s = project(folded, _extended(profile))
-    return sq_weights * d * R0, s, np.sign(p[:, 0])
+#: more than this share of points dropped as outliers is said, and other starts are tried
+DROP_LIMIT = 0.03
+#: residuals more than this many times the clean noise are a misfit (said, and widened by)
+MISFIT_LIMIT = 2.0
+#: below this k the shape is a liquid's within any edge's noise: k is a bound
+K_LIQUID = 1e-2
 
 
 @dataclass
@@ -124,6 +81,21 @@ class ProfileFit:
     #: rms distance [input unit] to the model of the edge points an image fit left
     #: out near the contacts (``fit_image(contact_mask_px=)``; NaN if none)
     left_out_rms: float = math.nan
+    #: share of the points left out as farther than 6 sigma from the model
+    dropped_fraction: float = 0.0
+    #: rms distance of the points to the model over the noise of the edge where it is clean
+    #: (the top of the sphere, the glass): about 1 when the model explains the edge
+    misfit: float = math.nan
+    #: 95 % upper bound of k when k runs to the model's liquid limit (then ``k_std`` is NaN)
+    k_upper_95: float = math.nan
+    #: short names of what to check: ``misfit``, ``dropped``, ``library_edge``, ``k_bound``,
+    #: ``w_bound`` (each explained in ``warnings``)
+    flags: list = field(default_factory=list)
+    #: which frame of a stack (``""`` for a single image) and which object of its field
+    frame: object = ""
+    sphere: int = 1
+    #: time of the frame [s] from the stack's start, where its file states it
+    time_s: float = math.nan
 
     @property
     def model_profile(self) -> np.ndarray:
@@ -146,10 +118,12 @@ class ProfileFit:
 
     def row(self) -> dict:
         """A flat dict for a CSV row."""
-        out = {"k": self.k, "k_std": self.k_std, "w": self.w, "w_std": self.w_std,
-               "R0": self.R0, "R0_std": self.R0_std, "residual_rms": self.residual_rms,
-               "noise": self.noise, "n_points": self.n_points, "success": self.success,
-               "message": self.message, "warnings": "; ".join(self.warnings)}
+        out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95, "w": self.w,
+               "w_std": self.w_std, "R0": self.R0, "R0_std": self.R0_std,
+               "residual_rms": self.residual_rms, "noise": self.noise, "misfit": self.misfit,
+               "n_points": self.n_points, "dropped_fraction": self.dropped_fraction,
+               "flags": " ".join(self.flags), "success": self.success, "message": self.message,
+               "warnings": "; ".join(self.warnings)}
         if self.physical:
             out.update(self.physical)
         return out
@@ -163,109 +137,79 @@ def positive(name, value, what) -> float:
     return value
 
 
-def _start(edge, library, sq_w, max_points=400):
-    """Best library node by the weighted distance of (a subset of) the points,
-    each node scaled so that its apex meets the measured one."""
-    pts, ww = edge.points, sq_w
-    if len(pts) > max_points:
-        idx = np.linspace(0, len(pts) - 1, max_points).astype(int)
-        pts, ww = pts[idx], ww[idx]
-    theta = np.array([0.0, 0.0, 0.0, edge.axis, 0.0, 0.0])
-    local = _frame(pts, theta)
-    folded = np.column_stack([np.abs(local[:, 0]), local[:, 1]])
-    best, best_cost = (0, 0), np.inf
-    for iw in range(len(library.ws)):
-        for ik in range(len(library.ks)):
-            if not library.success[iw, ik]:
-                continue
-            prof = library.profiles[iw, ik]
-            step = max(len(prof) // 60, 1)
-            prof = np.vstack([prof[::step], prof[-1:]])
-            R0 = edge.apex / max(prof[-1, 1], 1e-9)
-            d = np.minimum(curve_distance(folded / R0, _extended(prof)), 0.05) * R0
-            cost = float(np.sum((ww * d) ** 2))          # truncated: strays do not vote
-            if cost < best_cost:
-                best, best_cost = (iw, ik), cost
-    iw, ik = best
-    R0 = edge.apex / library.profiles[iw, ik][-1, 1]
-    return float(library.ks[ik]), float(library.ws[iw]), R0
+def positive(name, value, what) -> float:
+    """``value`` as a float when it is a finite real number > 0, else a ValueError naming it."""
+    value = real_number(name, value)
+    if not value > 0:
+        raise ValueError(f"{name} = {value:g} must be > 0 ({what})")
+    return value
 
 
-class _Objective:
-    """Residuals of theta, each (k, w) solved once and warm-started from the nearest."""
-
-    def __init__(self, model, b_over_k, points, sq_w):
-        self.model, self.b_over_k = model, b_over_k
-        self.points, self.sq_w = points, sq_w
-        self.cache = {}
-        self.last = None
-
-    def solution(self, log_k, w):
-        key = (round(log_k, 12), round(w, 12))
-        if key not in self.cache:
-            k = math.exp(log_k)
-            sol = self.model.solve(k, w, b=self.b_over_k * k, warm_start=self.last,
-                                   raise_on_failure=False)
-            if len(self.cache) > 64:
-                self.cache.clear()
-            self.cache[key] = sol
-            if sol.success:
-                self.last = sol
-        return self.cache[key]
-
-    def __call__(self, theta):
-        sol = self.solution(theta[0], theta[1])
-        r, s, side = _residuals(self.points, self.sq_w, theta, sol.profile)
-        return r, sol, s, side
+@dataclass
+class _Attempt:
+    theta: np.ndarray
+    keep: np.ndarray
+    solution: object
+    iterations: int
+    distances: np.ndarray            # |d| of every point [input unit]
+    start: tuple
 
 
-MAX_STEP = np.array([1.0, 0.2])   # largest LM step in log k and log R0
-STEPS = np.array([1e-3, 1e-4, 1e-5, 1e-5, 1e-5, 1e-5])   # FD steps (lengths relative to R0)
-
-
-def _jacobian(obj, theta, r):
-    R0 = math.exp(theta[2])
-    J = np.empty((r.size, 6))
-    for j in range(6):
-        h = STEPS[j] * (R0 if j in (3, 4) else 1.0)
-        if j < 2:   # needs a solve: forward difference
-            th = theta.copy()
-            th[j] += h
-            J[:, j] = (obj(th)[0] - r) / h
-        else:       # geometry only: central difference
-            tp, tm = theta.copy(), theta.copy()
-            tp[j] += h
-            tm[j] -= h
-            J[:, j] = (obj(tp)[0] - obj(tm)[0]) / (2 * h)
-    return J
-
-
-def _lm(obj, theta, max_iter):
-    r, sol, *_ = obj(theta)
-    lam, it, J = 1e-3, 0, None
-    for it in range(1, max_iter + 1):
-        J = _jacobian(obj, theta, r)
-        g, A = J.T @ r, J.T @ J
-        improved = False
-        for _ in range(10):
-            delta = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-300), g)
-            scale = np.max(np.abs(delta[[0, 2]]) / MAX_STEP)
-            trial = theta + delta / max(scale, 1.0)
-            trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
-            r_new, sol_new, *_ = obj(trial)
-            if sol_new.success and r_new @ r_new < r @ r:
-                gain = (r @ r - r_new @ r_new) / max(r @ r, 1e-300)
-                theta, r, sol, improved = trial, r_new, sol_new, True
-                lam = max(lam / 4, 1e-9)
-                break
-            lam *= 6
-        if not improved or gain < 1e-10:
+def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _Attempt:
+    """Levenberg–Marquardt from one start, dropping points beyond 6 sigma (module docs)."""
+    k0, w0, R00 = start
+    theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0])
+    sol = model.solve(k0, w0, b=b_over_k * k0, warm_start=last, raise_on_failure=False)
+    d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
+    keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
+    total = 0
+    for _ in range(4):
+        if keep.sum() < 10:
             break
-    return theta, r, sol, J, it
+        obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
+        obj.last = sol if sol.success else last
+        theta, _, sol, _, it = levenberg_marquardt(obj, theta, max_iter)
+        total += it
+        d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
+        sigma = 1.4826 * float(np.median(d[keep]))     # median |d| = 0.6745 sigma
+        near = d <= 6.0 * max(sigma, 1e-12)
+        if np.array_equal(near, keep):
+            break
+        keep = near
+    return _Attempt(theta, keep, sol, total, d, start)
+
+
+def _capped_cost(attempt, weights, cap):
+    """Length-weighted squared distances of *all* points, each capped at ``cap``."""
+    if not attempt.solution.success:
+        return math.inf
+    return float(np.sum(weights * np.minimum(attempt.distances, cap) ** 2))
+
+
+def _misfit(distances, weights, noise):
+    """rms distance of *all* points, each capped at 6 noise (a stray counts, but as one
+    point of the edge far off, not as its distance), over the clean noise."""
+    if not noise > 0:
+        return math.nan
+    d = np.minimum(distances, 6.0 * noise)
+    return float(math.sqrt(np.sum(weights * d * d) / np.sum(weights)) / noise)
+
+
+def _troubles(attempt, weights, noise, library):
+    """Why a fit from one start is doubtful (empty when it is not)."""
+    out = []
+    if 1.0 - attempt.keep.mean() > DROP_LIMIT:
+        out.append("dropped")
+    if _misfit(attempt.distances, weights, noise) > MISFIT_LIMIT:
+        out.append("misfit")
+    if not library.contains(math.exp(attempt.theta[0]), attempt.theta[1]):
+        out.append("library_edge")
+    return out
 
 
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
-                z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None) -> ProfileFit:
+                z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None,
+                edge_position=0.0, warm_start=None) -> ProfileFit:
     """Fit ``(k, w, R0)`` of the XEC model to one sphere's side-view edge.
 
     Parameters
@@ -284,6 +228,12 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         Force the orientation (see :func:`~xec_nlp.measure.edges.level_edge`).
     edge : LevelledEdge, optional
         An already levelled edge (then ``x, z`` are ignored).
+    edge_position : float
+        Uncertainty (one sigma, input unit) of where the edge sits along its normal;
+        its effect on the parameters joins their covariance (module docs; 0: none).
+    warm_start : ProfileFit, optional
+        A fit of the same sphere (the previous frame of a stack): start from its
+        ``(k, w, R0)`` instead of the library's nodes.
     """
     length_unit = positive("length_unit", length_unit, "metres per input unit, e.g. 1e-6 for um")
     if gamma is not None:
@@ -292,6 +242,8 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         raise TypeError(f"library must be a ProfileLibrary (xec_nlp.build_library, "
                         f"ProfileLibrary.load) or None for the default, got "
                         f"{type(library).__name__} {library!r:.40}")
+    if warm_start is not None and not isinstance(warm_start, ProfileFit):
+        raise TypeError(f"warm_start must be a ProfileFit, got {type(warm_start).__name__}")
     if edge is None:
         edge = level_edge(x, z, z_down=z_down)
     elif not isinstance(edge, LevelledEdge):
@@ -301,43 +253,63 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     model = model or XECModel(n=library.n)
     pts, weights = edge.points, edge.weights
     sq_w = np.sqrt(weights / weights.mean())
-    k0, w0, R00 = _start(edge, library, sq_w)
-    theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0])
-    # points far from the start (strays, dirt) would pull the first steps away
-    start_sol = model.solve(k0, w0, b=library.b_over_k * k0, raise_on_failure=False)
-    d0 = np.abs(_residuals(pts, np.ones(len(pts)), theta, start_sol.profile)[0])
-    keep = d0 <= max(0.03 * R00, 6.0 * edge.noise)
-    total_it, last = 0, start_sol
-    for _ in range(4):
-        obj = _Objective(model, library.b_over_k, pts[keep], sq_w[keep])
-        obj.last = last
-        theta, r, sol, J, it = _lm(obj, theta, max_iter)
-        total_it, last = total_it + it, sol
-        d = np.abs(_residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
-        sigma = 1.4826 * float(np.median(d[keep]))     # median |d| = 0.6745 sigma
-        near = d <= 6.0 * max(sigma, 1e-12)
-        if np.array_equal(near, keep):
-            break
-        keep = near
-    n_drop = int((~keep).sum())
-    obj = _Objective(model, library.b_over_k, pts[keep], sq_w[keep])
-    obj.last = last
+    noise = edge.clean_noise
+    b_over_k = library.b_over_k
+    if warm_start is not None:
+        starts = [(warm_start.k, warm_start.w, warm_start.R0)] + library_starts(edge, library, sq_w, 2)
+    else:
+        starts = library_starts(edge, library, sq_w)
+    cap = max(6.0 * noise, 0.01 * edge.R0_guess)
+    best = _fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter,
+                     warm_start.solution if warm_start is not None else None)
+    tried = 1
+    if _troubles(best, weights, noise, library):
+        for start in starts[1:]:
+            other = _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter)
+            tried += 1
+            if _capped_cost(other, weights, cap) < _capped_cost(best, weights, cap):
+                best = other
+    theta, keep, sol = best.theta, best.keep, best.solution
+    obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
+    obj.last = sol
     r, sol, s, side = obj(theta)
-    J = _jacobian(obj, theta, r)
-    cov, _ = hac_covariance(J, r, side, s)
+    J = jacobian(obj, theta, r)
+    kept_w = weights[keep]
+    rms = float(math.sqrt(np.sum(kept_w * (r / sq_w[keep]) ** 2) / np.sum(kept_w)))
+    rms_all = float(math.sqrt(np.sum(weights * best.distances**2) / np.sum(weights)))
+    misfit = _misfit(best.distances, weights, noise)
+    cov = covariance(J, r, side, s, sq_w[keep], edge.on_substrate[keep], edge_position, misfit,
+                     MISFIT_LIMIT)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     k, w, R0 = math.exp(theta[0]), float(theta[1]), math.exp(theta[2])
-    warnings = list(edge.warnings)
-    notes = []
-    if not library.contains(k, w):
+    warnings, notes, flags = list(edge.warnings), [], []
+    dropped = 1.0 - float(keep.mean())
+    if dropped > DROP_LIMIT:
+        flags.append("dropped")
+        warnings.append(f"{int((~keep).sum())} of {len(keep)} points ({100 * dropped:.0f} %) lie "
+                        f"farther than 6 sigma from the model and were left out (rms over all "
+                        f"points {rms_all:.3g}): strays, dirt, or a shape the model does not make")
+    if tried > 1:
+        notes.append(f"{tried} library starts tried, the best kept")
+    if not library.contains(k, w) and k >= K_LIQUID:
+        flags.append("library_edge")
         notes.append(f"outside the library range ({library.describe()}): the fit is not bounded "
-                     f"by it, but check the start; nearest library node k={k0:g}, w={w0:g}")
-    rms = float(math.sqrt(np.sum(weights[keep] * (r / sq_w[keep]) ** 2) / np.sum(weights[keep])))
-    if edge.noise > 0 and rms > 3.0 * edge.noise:
-        warnings.append(f"the model misses the edge: rms distance {rms:.3g} is "
-                        f"{rms / edge.noise:.1f}x the glass points' scatter")
+                     f"by it, but check the start; nearest library node k={best.start[0]:g}, "
+                     f"w={best.start[1]:g}")
+    if math.isfinite(misfit) and misfit > MISFIT_LIMIT:
+        flags.append("misfit")
+        warnings.append(f"the model misses the edge: its rms distance to all points is "
+                        f"{misfit:.1f}x the noise of the edge where it is clean ({noise:.3g}); the "
+                        "error bars are widened by it, but the shape is not the model's")
     if theta[1] >= W_RANGE[1] - 1e-6:
+        flags.append("w_bound")
         warnings.append("w reached its upper bound 2 (complete wetting): the foot is not resolved")
+    k_upper = math.nan
+    if k < K_LIQUID or std[0] > 1.0:
+        k_upper = k_upper_bound(obj, theta, r, cov)
+        flags.append("k_bound")
+        warnings.append(f"k is not measured: the shape is a liquid's within the noise; "
+                        f"k < {k_upper:.3g} at 95 %")
     physical = None
     if gamma is not None:
         R0_m = R0 * length_unit
@@ -345,8 +317,13 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         var_logK = cov[0, 0] + cov[2, 2] - 2 * cov[0, 2]
         physical = {"R0_m": R0_m, "K_Pa": K, "K_Pa_std": K * math.sqrt(max(var_logK, 0.0)),
                     "W_N_per_m": w * gamma, "W_std": std[1] * gamma}
-    return ProfileFit(k=k, w=w, R0=R0, k_std=k * std[0], w_std=float(std[1]), R0_std=R0 * std[2],
-                      cov=cov, residual_rms=rms, noise=edge.noise, n_points=int(keep.sum()),
-                      n_dropped=n_drop, library_k=k0, library_w=w0, success=bool(sol.success),
-                      message="; ".join(notes) or "ok", iterations=total_it, solution=sol, edge=edge,
-                      theta=theta, warnings=warnings, physical=physical)
+        if "k_bound" in flags:
+            physical.update(K_Pa=math.nan, K_Pa_std=math.nan, K_Pa_upper_95=k_upper * gamma / R0_m)
+    k_std = math.nan if "k_bound" in flags else k * std[0]
+    return ProfileFit(k=k, w=w, R0=R0, k_std=k_std, w_std=float(std[1]), R0_std=R0 * std[2],
+                      cov=cov, residual_rms=rms, noise=noise, n_points=int(keep.sum()),
+                      n_dropped=int((~keep).sum()), library_k=best.start[0], library_w=best.start[1],
+                      success=bool(sol.success), message="; ".join(notes) or "ok",
+                      iterations=best.iterations, solution=sol, edge=edge, theta=theta,
+                      warnings=warnings, physical=physical, dropped_fraction=dropped,
+                      misfit=misfit, k_upper_95=k_upper, flags=flags)

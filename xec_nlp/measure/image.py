@@ -31,7 +31,7 @@ import numpy as np
 from .contact import contact_angles, side_angle
 from .edges import LevelledEdge, level_edge
 from .glass import glass_moved, glass_shift
-from .segment import contour_points, load_image, segment
+from .segment import contour_points, load_image, quarter_turns, segment
 
 
 @dataclass
@@ -65,6 +65,10 @@ class EdgeMap:
         point of ``edge`` (0 where the glass is as dark as the sphere), see
         :func:`~xec_nlp.measure.glass.glass_shift`; the fit of :func:`fit_image` moves the glass points
         by it, the edge map does not.
+    rotation : int
+        Quarter turns (``numpy.rot90``'s ``k``) the image was given before its edges were
+        traced (a glass along a side border is brought to the bottom); ``shape`` and the
+        pixel coordinates are those of the turned image.
     """
 
     points: np.ndarray
@@ -78,6 +82,7 @@ class EdgeMap:
     edge: LevelledEdge | None = field(repr=False)
     warnings: list = field(default_factory=list)
     glass_shift: np.ndarray | None = field(default=None, repr=False)
+    rotation: int = 0
 
     def to_pixels(self, points: np.ndarray) -> np.ndarray:
         """``(x, z)`` in length units -> ``(column, row)`` pixel coordinates."""
@@ -100,20 +105,26 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         ``False`` (default): the object sits on the glass, above it in the
         image; ``True``: it hangs under it; ``None``: detect it from the edge
         (unreliable when the glass shows texture of its own).
+
+    A glass along the left or right border is turned to the bottom first
+    (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
     """
     _positive_length("pixel_size", pixel_size)
     pixel_size = float(pixel_size)
     img = load_image(image)
-    warnings = []
-    saturated = float(np.mean(img >= 0.999))
-    if saturated > 0.9:
-        warnings.append(f"{100 * saturated:.0f} % of the pixels are saturated")
+    turns = quarter_turns(img)
+    img = np.rot90(img, turns) if turns else img
+    warnings = image_warnings(img)
     g, obj, level, inv, needle, air_level, dark_level = segment(img, inverted)
     if air_level - dark_level < 0.15 * air_level:
         warnings.append("low contrast between object and air")
-    rc = contour_points(g, obj, level)
-    rows = img.shape[0]
-    pts = np.column_stack([rc[:, 1] * pixel_size, (rows - 1 - rc[:, 0]) * pixel_size])
+    if turns:
+        warnings.append(f"the glass runs along the {'left' if turns == 1 else 'right'} border: "
+                        "the view is turned by 90 degrees to bring it to the bottom")
+    pts = frame_points(contour_points(g, obj, level), img.shape[0], pixel_size)
+    if obj[0].any() and not needle:
+        warnings.append(f"the object is clipped by the top border over {int(obj[0].sum())} px: "
+                        "fitted on the edge that is seen")
     try:
         edge = level_edge(pts[:, 0], pts[:, 1], z_down=z_down, max_tilt_deg=max_tilt_deg)
     except ValueError as err:
@@ -121,8 +132,31 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         nan2 = (math.nan, math.nan)
         return EdgeMap(points=pts, pixel_size=float(pixel_size), shape=img.shape, substrate=None,
                        contact_points=(nan2, nan2), contact_angles=nan2, angle_per_px=nan2,
-                       inverted=inv, edge=None, warnings=warnings)
-    warnings.extend(edge.warnings)
+                       inverted=inv, edge=None, warnings=warnings, rotation=turns)
+    if needle:
+        warnings.append("a needle or pipette reaching down from the top border was cut off")
+    return edge_map(g, pts, edge, level, (air_level, dark_level), pixel_size, inv, warnings,
+                    rotation=turns)
+
+
+def image_warnings(img) -> list:
+    """Warnings about the image as a whole (saturation)."""
+    saturated = float(np.mean(img >= 0.999))
+    return [f"{100 * saturated:.0f} % of the pixels are saturated"] if saturated > 0.9 else []
+
+
+def frame_points(rc, rows, pixel_size) -> np.ndarray:
+    """(row, col) pixel points -> ``(x, z)`` lengths, z up from the bottom row."""
+    return np.column_stack([rc[:, 1] * pixel_size, (rows - 1 - rc[:, 0]) * pixel_size])
+
+
+def edge_map(g, pts, edge, level, levels, pixel_size, inverted, warnings, rotation=0,
+             line_given=False) -> EdgeMap:
+    """The :class:`EdgeMap` of a levelled edge: its glass line, contact angles and grey-glass
+    shift (``g``: the grey image; ``levels``: the air's and the sphere's grey;
+    ``line_given``: the glass line was fitted to a whole field's glass, not to this edge's)."""
+    air_level, dark_level = levels
+    warnings = list(warnings) + list(edge.warnings)
     shift = glass_shift(g, edge, level, pixel_size, dark_level, air_level)
     (cl, cr), angles = contact_angles(edge, 1.5 * pixel_size)
     shifted = [side_angle(edge, s, 1.5 * pixel_size, shift=pixel_size)[1] for s in (-1, 1)]
@@ -131,12 +165,10 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     slope = math.tan(edge.tilt) * (-1 if edge.z_down else 1)
     z_at0 = edge.to_input_frame(np.array([[0.0, 0.0]]))[0]
     substrate = (slope, float(z_at0[1] - slope * z_at0[0]))
-    g = edge.on_substrate & (np.abs(edge.points[:, 0] - edge.axis) > edge.cap_radius)
-    if edge.weights[g].sum() < 0.5 * edge.cap_radius:
+    gl = edge.on_substrate & (np.abs(edge.points[:, 0] - edge.axis) > edge.cap_radius)
+    if not line_given and edge.weights[gl].sum() < 0.5 * edge.cap_radius:
         warnings.append("no flat substrate seen beside the object: the glass line found is a guess "
                         "and the contact angles are not to be trusted")
-    if needle:
-        warnings.append("a needle or pipette reaching down from the top border was cut off")
     if any(not math.isfinite(a) for a in angles):
         warnings.append("a contact angle could not be measured (the edge near the contact is not resolved)")
     elif abs(angles[0] - angles[1]) > 5.0:
@@ -145,9 +177,10 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         warnings.append("contact angle near 180 deg: the contact line is hardly defined")
     if len(edge.sides) < 2:
         warnings.append(f"only the {edge.sides[0]} side of the object is seen")
-    return EdgeMap(points=pts, pixel_size=float(pixel_size), shape=img.shape, substrate=substrate,
+    return EdgeMap(points=pts, pixel_size=float(pixel_size), shape=g.shape, substrate=substrate,
                    contact_points=contact, contact_angles=tuple(angles), angle_per_px=per_px,
-                   inverted=inv, edge=edge, warnings=warnings, glass_shift=shift)
+                   inverted=inverted, edge=edge, warnings=warnings, glass_shift=shift,
+                   rotation=rotation)
 
 
 #: edge points within this many pixels of each contact point are left out of an
@@ -167,6 +200,11 @@ CONTACT_MASK_GREY_PX = 8.0
 CONTACT_MASK_R0 = 0.05
 #: below this radius [px] a sphere on grey glass gets a warning (README)
 SMALL_ON_GREY_GLASS_PX = 60.0
+#: uncertainty (one sigma) of where a traced outline sits along its normal [px]: the
+#: level half-way between air and the sphere's grey is a convention, and a PSF, a
+#: diffraction fringe or a glass of another grey moves the true edge from it by a
+#: fraction of a pixel; its effect on the parameters joins their covariance
+EDGE_POSITION_PX = 0.35
 #: pixel sizes [m] an image fit accepts (a microscope's 0.1-0.3 um, a macro lens's
 #: 10 um): a size given in metres with the default unit um is 1e-13 m a pixel, and
 #: the fit then runs at a scale its pixel-based thresholds do not hold at (a steel
@@ -196,10 +234,10 @@ def _check_left_out(fit, edge, gone, pixel_size):
     """Warn when the points the contact mask left out (``gone``) miss the fitted
     model by more than blur explains (a reflection, a misplaced glass line, a
     foot the model lacks): without them the fit can be wrong and look good."""
-    from .fit import _residuals
+    from .objective import residuals
     if not gone.any():
         return
-    d = _residuals(edge.points[gone], np.ones(int(gone.sum())), fit.theta, fit.solution.profile)[0]
+    d = residuals(edge.points[gone], np.ones(int(gone.sum())), fit.theta, fit.solution.profile)[0]
     fit.left_out_rms = rms = float(np.sqrt(np.mean(d * d)))
     if rms > max(3.0 * fit.noise, 1.0 * pixel_size):
         fit.warnings.append(
@@ -222,14 +260,23 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     (:func:`~xec_nlp.measure.glass.glass_shift`; False keeps them where the outline level put them).
     Returns the fit with its ``edge_map`` attached; raises ValueError when the
     image shows no glass line or no object."""
-    from .edges import near_contacts, subset
-    from .fit import fit_profile
     check_pixel_size(pixel_size, length_unit)
     emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=z_down)
+    return fit_edge_map(emap, library, gamma=gamma, length_unit=length_unit, model=model,
+                        contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
+
+
+def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, model=None,
+                 contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True, warm_start=None):
+    """The fit of :func:`fit_image` to an edge map (one sphere's); ``warm_start``: a fit
+    of the same sphere (the last frame of a stack) to start from instead of the library."""
+    from .edges import near_contacts, subset
+    from .fit import fit_profile
     if emap.edge is None:
         raise ValueError("; ".join(emap.warnings))
     if not (math.isfinite(contact_mask_px) and contact_mask_px >= 0):
         raise ValueError(f"contact_mask_px = {contact_mask_px} must be a finite number >= 0")
+    pixel_size = emap.pixel_size
     full = emap.edge
     grey = emap.glass_shift is not None and bool(np.any(emap.glass_shift))
     if move_grey_glass and grey:
@@ -238,7 +285,8 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     radius = min(mask_px * pixel_size, CONTACT_MASK_R0 * full.R0_guess)
     gone = near_contacts(full, radius)
     fit = fit_profile(None, None, library, gamma=gamma, length_unit=length_unit, model=model,
-                      edge=subset(full, ~gone))
+                      edge=subset(full, ~gone), warm_start=warm_start,
+                      edge_position=EDGE_POSITION_PX * pixel_size)
     _check_left_out(fit, full, gone, pixel_size)
     if grey and full.R0_guess < SMALL_ON_GREY_GLASS_PX * pixel_size:
         fit.warnings.append(
@@ -248,4 +296,3 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     fit.edge_map = emap
     fit.warnings = list(dict.fromkeys(emap.warnings + fit.warnings))
     return fit
-

@@ -30,9 +30,11 @@ from ..workers import process_pool
 
 U_POINTS = 101
 PAPER_NU = 0.48
-#: Grid of the default library: covers k 0.05-500 and w 1.0-1.98.
+#: Grid of the default library: covers k 0.05-500 and w 0.1-1.98 (contact angles of a
+#: liquid 11-154 degrees: hydrophobic glass and liquid drops start near their truth).
 DEFAULT_KS = tuple(np.geomspace(0.05, 500.0, 33))
-DEFAULT_WS = tuple(np.round(np.concatenate([np.linspace(1.0, 1.9, 10), [1.95, 1.98]]), 4))
+DEFAULT_WS = tuple(np.round(np.concatenate([[0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9],
+                                            np.linspace(1.0, 1.9, 10), [1.95, 1.98]]), 4))
 DEFAULT_N = 100
 
 
@@ -170,7 +172,7 @@ def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Exe
 
 def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
                     executor=None, show_progress=None, verbose=True) -> ProfileLibrary:
-    """The library ``xec-fit`` uses (k 0.05-500, w 1.0-1.98, n = 100), built
+    """The library ``xec-fit`` uses (k 0.05-500, w 0.1-1.98, n = 100), built
     once and cached as ``<cache_dir()>/library-<hash>.npz`` (the hash covers
     the grid, ``n``, ``b/k``, the package version, the solver's IPOPT options and
     the continuation's secant fraction)."""

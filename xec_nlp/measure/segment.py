@@ -96,7 +96,11 @@ def _background(img, air, degree=2, samples=20000, rng=0):
 
 
 def _cut_needle(mask):
-    """Remove a dark object reaching down from the top border, down to where it widens."""
+    """Remove a dark object reaching down from the top border, down to where it widens.
+
+    A needle keeps its width for at least as many rows as it is wide; an object
+    clipped by the top border (a sphere whose apex is out of the frame) widens at
+    once, like a circle's chord, and is left whole."""
     top = np.flatnonzero(mask[0])
     if top.size == 0:
         return mask, False
@@ -105,6 +109,10 @@ def _cut_needle(mask):
     if width > 0.3 * mask.shape[1]:
         return mask, False          # not a needle: the object fills the top
     band = slice(max(c0 - width, 0), min(c1 + width + 1, mask.shape[1]))
+    widths = mask[:, band].sum(axis=1)
+    straight = np.flatnonzero((widths > 1.3 * width) | (widths == 0))
+    if (straight[0] if straight.size else mask.shape[0]) < max(width, 5):
+        return mask, False          # widens at once: a clipped object, not a needle
     out = mask.copy()
     for r in range(mask.shape[0]):
         row = mask[r, band]
@@ -112,6 +120,33 @@ def _cut_needle(mask):
             break
         out[r, band] = False
     return out, True
+
+
+def quarter_turns(img) -> int:
+    """Quarter turns (``numpy.rot90``'s ``k``) that bring a glass seen along the left or
+    right border to the bottom: 1 or -1 when the left and right borders are each of one
+    phase and not the same one (glass on one, air on the other), else 0 (the glass is
+    at the top or the bottom, which the edge's levelling tells apart)."""
+    ski = _skimage()
+    g = ski.filters.gaussian(img, SMOOTH_PX)
+    bright = g > ski.filters.threshold_otsu(g)
+    depth = max(2, min(g.shape) // 100)
+    frac = {name: float(np.mean(strip)) for name, strip in
+            (("top", bright[:depth]), ("bottom", bright[-depth:]),
+             ("left", bright[:, :depth]), ("right", bright[:, -depth:]))}
+
+    def opposite(a, b):
+        return min(frac[a], frac[b]) < 0.03 and max(frac[a], frac[b]) > 0.97
+
+    if opposite("top", "bottom") or not opposite("left", "right"):
+        return 0
+    # the glass is the phase that bulges into the other (is_inverted): counted row by
+    # row, its share rises above its share in the plain rows at the frame's ends
+    share = (bright == (frac["left"] > 0.5)).mean(axis=1)       # the left border's phase
+    end = max(3, g.shape[0] // 12)
+    ends = (float(np.median(share[:end])), float(np.median(share[-end:])))
+    left_bulges = share.max() - max(ends) > min(ends) - share.min()
+    return 1 if left_bulges else -1
 
 
 def is_inverted(g, threshold) -> bool:
@@ -138,10 +173,11 @@ def is_inverted(g, threshold) -> bool:
     return top_bright if top_bulges else bottom_bright
 
 
-def segment(img, inverted):
-    """The smoothed, illumination-corrected grey image ``g``, the object mask, the outline
-    level, whether the image was inverted, whether a needle was cut off, and the air's
-    and the object's grey (``img``: :func:`load_image`'s output; ``inverted``: None detects it)."""
+def phases(img, inverted):
+    """The smoothed, illumination-corrected grey image ``g``, the mask of the dark phase
+    (specks removed, a needle cut off), whether the image was inverted, whether a needle
+    was cut off, and the air's and the dark phase's grey (``img``: :func:`load_image`'s
+    output; ``inverted``: None detects it)."""
     ski = _skimage()
     from scipy import ndimage
     g = ski.filters.gaussian(img, SMOOTH_PX)
@@ -156,19 +192,36 @@ def segment(img, inverted):
     mask = g < 0.5 * (air_level + dark_level)
     mask, needle = _cut_needle(mask)
     mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
-    labels = ski.measure.label(mask)
-    if labels.max() == 0:
+    if not mask.any():
         raise ValueError("no dark object in the image (is it brightfield? pass inverted=True otherwise)")
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
-    # the sphere's own grey: the top quarter of the object, far from the glass
+    return g, mask, bool(inverted), needle, air_level, dark_level
+
+
+def sphere_level(g, obj, air_level, dark_level):
+    """The outline level half-way between the air and the sphere's own grey (the top
+    quarter of ``obj``, far from the glass), and that grey."""
+    from scipy import ndimage
     rows = np.flatnonzero(obj.any(axis=1))
     top = obj & (np.arange(obj.shape[0])[:, None] <= rows[0] + 0.25 * (rows[-1] - rows[0]))
     body = ndimage.binary_erosion(top, iterations=2)
     if body.sum() > 20:
         dark_level = float(np.median(g[body]))
-    level = 0.5 * (air_level + dark_level)
+    return 0.5 * (air_level + dark_level), dark_level
+
+
+def segment(img, inverted):
+    """The smoothed, illumination-corrected grey image ``g``, the object mask (the largest
+    dark component, holes filled), the outline level, whether the image was inverted,
+    whether a needle was cut off, and the air's and the object's grey (``img``:
+    :func:`load_image`'s output; ``inverted``: None detects it)."""
+    ski = _skimage()
+    from scipy import ndimage
+    g, mask, inverted, needle, air_level, dark_level = phases(img, inverted)
+    labels = ski.measure.label(mask)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    obj = ndimage.binary_fill_holes(labels == np.argmax(sizes))
+    level, dark_level = sphere_level(g, obj, air_level, dark_level)
     return g, obj, level, inverted, needle, air_level, dark_level
 
 

@@ -185,16 +185,10 @@ def find_substrate(points, *, max_tilt_deg=8.0, rng=0):
     thinned representatives with their weights, counts, inverse map and
     isolation flags.
     """
-    extent = float(max(np.ptp(points[:, 0]), np.ptp(points[:, 1])))
-    cell = extent / GRID_CELLS
-    reps, counts, inverse = _thin(points, cell)
-    if len(reps) < 8:
-        raise ValueError("the edge points cover too little length to find a substrate line")
+    base = _representatives(points)
+    reps, weights, isolated, cell, extent = (base[key] for key in
+                                             ("reps", "weights", "isolated", "cell", "extent"))
     tree = kdtree(reps)
-    dist, _ = tree.query(reps, k=3)
-    spacing = dist[:, 1:].mean(axis=1)
-    weights = np.clip(spacing, cell, 0.05 * extent)
-    isolated = dist[:, 2] > 8.0 * float(np.median(dist[:, 2]))
     off_weight = np.where(isolated, 0.0, weights)
     if _fills_area(reps, tree):
         raise ValueError("the points do not trace an edge: around most of them they fill an area "
@@ -250,9 +244,36 @@ def find_substrate(points, *, max_tilt_deg=8.0, rng=0):
             break
     if not accepted:
         raise ValueError(_NO_LINE.format(max_tilt_deg))
-    return {**accepted[0], "alternatives": accepted[1:], "reps": reps, "weights": weights,
-            "counts": counts, "inverse": inverse, "isolated": isolated, "cell": cell,
-            "extent": extent}
+    return {**accepted[0], "alternatives": accepted[1:], **base}
+
+
+def _representatives(points):
+    """Step 1: grid representatives of ``points`` with their length weights, counts,
+    inverse map and isolation flags, the cell and the extent."""
+    extent = float(max(np.ptp(points[:, 0]), np.ptp(points[:, 1])))
+    cell = extent / GRID_CELLS
+    reps, counts, inverse = _thin(points, cell)
+    if len(reps) < 8:
+        raise ValueError("the edge points cover too little length to find a substrate line")
+    dist, _ = kdtree(reps).query(reps, k=3)
+    weights = np.clip(dist[:, 1:].mean(axis=1), cell, 0.05 * extent)
+    isolated = dist[:, 2] > 8.0 * float(np.median(dist[:, 2]))
+    return {"reps": reps, "weights": weights, "counts": counts, "inverse": inverse,
+            "isolated": isolated, "cell": cell, "extent": extent}
+
+
+def given_substrate(points, tilt, offset, sigma):
+    """The substrate of :func:`find_substrate`'s output for a glass line found
+    elsewhere (a field of view's line, fitted to the glass of the whole frame):
+    ``tilt`` [rad] and ``offset`` (a point on it) in the frame of ``points``,
+    ``sigma`` the scatter of the glass about it."""
+    base = _representatives(points)
+    tau = max(4.0 * float(sigma), 2.0 * base["cell"])
+    offset = np.asarray(offset, dtype=float)
+    inlier = np.abs(line_frame(tilt, offset, base["reps"])[1]) < tau
+    return {"tilt": float(tilt), "offset": offset, "tau": tau, "sigma": float(sigma),
+            "inlier": inlier, "score": float(base["weights"][inlier].sum()), "alternatives": [],
+            **base}
 
 
 def highest_line(sub):

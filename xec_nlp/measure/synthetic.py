@@ -6,7 +6,9 @@ hand tracing give them (sides and glass sampled at their own densities, one
 side cut off, rows pointing down, stray points), and :func:`render_side_view`
 draws a brightfield image (dark glass and sphere on bright air, a Gaussian PSF,
 noise, an illumination gradient, tilt, optionally inverted, with a needle,
-dust, a bright spot inside the sphere or its reflection in the glass).
+dust, a bright spot inside the sphere or its reflection in the glass);
+:func:`render_field` draws a microscope's field of view: several spheres on one
+glass, any of them cut by a border, dust, tilt, uneven light.
 Coordinates: the sphere's axis at ``x = 0``, the glass at ``z = 0`` before
 tilting; lengths in the unit of ``R0``.
 """
@@ -199,3 +201,86 @@ def synthetic_edge(profile, R0=30.0, tilt_deg=0.0, shift=(0.0, 0.0), noise=0.005
     rot = np.array([[math.cos(t), -math.sin(t)], [math.sin(t), math.cos(t)]])
     pts = pts @ rot.T + np.asarray(shift)
     return pts[:, 0], pts[:, 1]
+
+
+def render_field(spheres, pixel_size=0.2, shape=(600, 1600), *, glass_row=0.8, psf_px=1.5,
+                 noise=0.02, gradient=0.25, vignette=0.0, tilt_deg=0.0, air=0.85, dark=0.12,
+                 dust=0, bits=8, supersample=3, rng=None):
+    """A field of view with several spheres on one glass, as a 2-D integer array.
+
+    Parameters
+    ----------
+    spheres : sequence of (profile, R0, x)
+        Each sphere's solved profile ``(rho, z)`` [R0], its radius and the column
+        of its axis, all lengths in the unit of ``pixel_size`` (``x`` from the
+        image's left edge; a sphere may reach beyond a border).
+    shape : (int, int)
+        Rows and columns.
+    glass_row : float
+        Height of the glass's top at the image's centre, as a fraction of the rows
+        from the top (spheres taller than that are clipped by the top border).
+    vignette : float
+        Relative darkening at the image's corners (a bright centre).
+    dust : int
+        Dark specks of 2-5 px radius in the air and on the glass.
+    tilt_deg, psf_px, noise, gradient, air, dark, bits :
+        As in :func:`render_side_view`.
+
+    Returns
+    -------
+    image : numpy.ndarray
+    truth : list of dict
+        One per sphere, left to right as given: ``axis_px`` (the axis' column and
+        the glass row under it), ``contact_px`` (left and right contacts, columns
+        and rows), ``R0``, ``whole`` (inside the frame) and ``cut`` (which border
+        cuts it: ``"left"``, ``"right"``, ``"top"`` or None).
+    """
+    from scipy.ndimage import gaussian_filter
+
+    rng = np.random.default_rng(rng)
+    rows, cols = shape
+    ss = supersample
+    t = math.radians(tilt_deg)
+    col_c, row_c = cols / 2.0, glass_row * rows
+    specks = [(rng.uniform(0, cols), rng.uniform(0.05 * rows, row_c + 0.1 * rows),
+               rng.uniform(2.0, 5.0)) for _ in range(int(dust))]
+    img = np.empty((rows, cols))
+    for r0 in range(0, rows, 64):                  # strips: a full supersampled grid is GBs
+        r1 = min(r0 + 64, rows)
+        cc, rr = np.meshgrid((np.arange(cols * ss) + 0.5) / ss,
+                             r0 + (np.arange((r1 - r0) * ss) + 0.5) / ss)
+        X, Z = (cc - col_c) * pixel_size, (row_c - rr) * pixel_size
+        Xm = math.cos(t) * X + math.sin(t) * Z + col_c * pixel_size   # along the glass
+        Zm = -math.sin(t) * X + math.cos(t) * Z                       # up from it
+        obj = Zm < 0
+        for profile, R0, x in spheres:
+            obj |= _silhouette(profile, (Xm - x) / R0, Zm / R0)
+        for sc, sr, rad in specks:
+            obj |= (cc - sc) ** 2 + (rr - sr) ** 2 < rad**2
+        level = np.where(obj, dark, air)
+        img[r0:r1] = level.reshape(r1 - r0, ss, cols, ss).mean(axis=(1, 3))
+    img = gaussian_filter(img, psf_px)
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    img = img * (1.0 - gradient / 2 + gradient * (0.6 * xx / cols + 0.4 * yy / rows))
+    if vignette:
+        rad2 = ((xx - cols / 2) / (cols / 2)) ** 2 + ((yy - rows / 2) / (rows / 2)) ** 2
+        img = img * (1.0 - vignette * rad2 / 2)
+    img = img + rng.normal(scale=noise, size=img.shape)
+    full = 2**bits - 1
+    out = np.clip(np.round(img * full), 0, full).astype(np.uint8 if bits == 8 else np.uint16)
+
+    def to_px(x_along, z_up):
+        X = x_along - col_c * pixel_size
+        return (col_c + (math.cos(t) * X - math.sin(t) * z_up) / pixel_size,
+                row_c - (math.sin(t) * X + math.cos(t) * z_up) / pixel_size)
+
+    truth = []
+    for profile, R0, x in spheres:
+        half = float(np.max(profile[:, 0])) * R0
+        ends = [to_px(x + s * half, z) for s in (-1, 1) for z in (0.0, float(profile[-1, 1]) * R0)]
+        apex = to_px(x, float(profile[-1, 1]) * R0)
+        cut = ("left" if min(e[0] for e in ends) < 1 else "right" if max(e[0] for e in ends) > cols - 2
+               else "top" if apex[1] < 1 else None)
+        truth.append({"axis_px": to_px(x, 0.0), "R0": R0, "whole": cut is None, "cut": cut,
+                      "contact_px": [to_px(x + s * float(profile[0, 0]) * R0, 0.0) for s in (-1, 1)]})
+    return out, truth

@@ -63,3 +63,61 @@ def hac_covariance(J, r, groups, order, p=None):
             S += weight * (G + G.T)
     cov = A_inv @ S @ A_inv * n / max(n - p, 1)
     return cov / np.outer(scale, scale), bandwidth
+
+
+def edge_shift_effect(J, sq_w, shift) -> np.ndarray:
+    """Change of the parameters when edge points move out along their normal by
+    ``shift`` (input unit; an array gives each point its own, 0 for those that stay):
+    their signed distances grow by it, and the Gauss–Newton step that absorbs that
+    is the change."""
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0] = 1.0
+    step, *_ = np.linalg.lstsq(J / scale, -sq_w * shift, rcond=None)
+    return step / scale
+
+
+def covariance(J, r, groups, order, sq_w, glass, edge_position=0.0, misfit=math.nan, limit=2.0):
+    """The fit's covariance: :func:`hac_covariance`, widened by ``(misfit / limit)^2``
+    when the residuals exceed ``limit`` times the clean noise, plus the outer products
+    of :func:`edge_shift_effect` for the sphere's outline and for the glass (``glass``:
+    the points on it) each moving by ``edge_position`` (one sigma, independently: two
+    interfaces of their own grey and focus)."""
+    cov, _ = hac_covariance(J, r, groups, order)
+    if math.isfinite(misfit) and misfit > limit:
+        cov = cov * (misfit / limit) ** 2
+    if edge_position > 0:
+        for part in (~glass, glass):
+            d = edge_shift_effect(J, sq_w, edge_position * part)
+            cov = cov + np.outer(d, d)
+    return cov
+
+
+#: chi-square of one parameter at 95 %
+CHI2_95 = 3.841
+
+
+def k_upper_bound(obj, theta, r, cov, k_max=1e4):
+    """The 95 % upper bound of k of a fit whose k runs to the liquid limit: the k above
+    the optimum where the profile of the cost (the other five parameters refitted)
+    rises by :data:`CHI2_95` in units of the residual variance, that variance scaled
+    by the HAC covariance of log R0 over its plain least-squares one (the edge's
+    correlation length)."""
+    from .objective import jacobian, levenberg_marquardt
+    J = jacobian(obj, theta, r)
+    n, p = J.shape
+    s2 = float(r @ r) / max(n - p, 1)
+    JtJ_inv = np.linalg.pinv(J.T @ J)
+    inflation = max(cov[2, 2] / max(s2 * JtJ_inv[2, 2], 1e-300), 1.0)
+    scale = s2 * inflation
+    base = float(r @ r)
+    free = np.array([False, True, True, True, True, True])
+    th, log_prev, rise_prev = theta.copy(), theta[0], 0.0
+    for log_k in np.arange(max(theta[0], math.log(1e-6)) + 0.5 * math.log(10), math.log(k_max), 0.25 * math.log(10)):
+        th[0] = log_k
+        th, r_k, *_ = levenberg_marquardt(obj, th, 6, free=free)
+        rise = (float(r_k @ r_k) - base) / scale
+        if rise >= CHI2_95:
+            t = (CHI2_95 - rise_prev) / max(rise - rise_prev, 1e-300)
+            return float(math.exp(log_prev + t * (log_k - log_prev)))
+        log_prev, rise_prev = log_k, max(rise, 0.0)
+    return float(k_max)

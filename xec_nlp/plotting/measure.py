@@ -5,6 +5,8 @@ Room: *plots*.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._axes import axes as _axes
@@ -87,3 +89,146 @@ def _plain_log_ticks(ax):
         axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
         axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         axis.set_minor_formatter(NullFormatter())
+
+
+def _turned(image, rotation):
+    from ..measure.segment import load_image
+    img = load_image(image)
+    return np.rot90(img, rotation) if rotation else img
+
+
+def _fit_curve_px(fit):
+    """The fitted sphere and glass of ``fit`` in pixels of its (turned) image."""
+    emap = fit.edge_map
+    return emap.to_pixels(fit.edge.to_input_frame(fit.model_curve()))
+
+
+def _short(text, n=38):
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
+def plot_field(field_fit, image=None, ax=None):
+    """A field of view with every object numbered: the fitted spheres' model over their
+    edges (label: number, k, w, flags), the refused ones marked with the reason.
+
+    Parameters
+    ----------
+    field_fit : xec_nlp.measure.field_fit.FieldFit
+    image : array_like or path, optional
+        The view, drawn underneath (turned as the fit turned it: glass at the bottom).
+    """
+    ax = _axes(ax, figsize=(9, 4.5))
+    rotation = next((s.fit.edge_map.rotation for s in field_fit.spheres if s.fit is not None),
+                    field_fit.field.rotation if field_fit.field is not None else 0)
+    shape = None
+    if image is not None:
+        img = _turned(image, rotation)
+        shape = img.shape
+        ax.imshow(img, cmap="gray", vmin=0, vmax=1)
+    fld = field_fit.field
+    if fld is not None:
+        shape = shape or fld.shape
+        cols = np.array([0.0, shape[1] - 1.0])
+        ax.plot(cols, fld.glass_row(cols), "-", color="tab:orange", lw=0.8, label="glass line")
+    for s in field_fit.spheres:
+        if s.fit is not None:
+            e = s.fit.edge
+            used = s.fit.edge_map.to_pixels(e.to_input_frame(e.points))
+            ax.plot(used[:, 0], used[:, 1], ".", ms=0.6, color="tab:cyan")
+            curve = _fit_curve_px(s.fit)
+            ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=0.9)
+            top = curve[np.argmin(curve[:, 1])]
+            flags = f" [{', '.join(s.fit.flags)}]" if s.fit.flags else ""
+            ax.annotate(f"{s.sphere}: k={s.fit.k:.3g}, w={s.fit.w:.3f}{flags}", top,
+                        textcoords="offset points", xytext=(0, 8), ha="center", fontsize=7,
+                        color="tab:red" if not flags else "tab:purple")
+        elif fld is not None:
+            obj = fld.objects[s.sphere - 1]
+            ax.annotate(f"{s.sphere}: {_short(s.reason or '')}", obj.apex_px,
+                        textcoords="offset points", xytext=(0, 8), ha="center", fontsize=7,
+                        color="tab:orange")
+    if shape is not None:
+        ax.set_xlim(0, shape[1])
+        ax.set_ylim(shape[0], 0)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    if field_fit.warnings:
+        ax.set_title("; ".join(field_fit.warnings)[:120], fontsize=7)
+    return ax
+
+
+def sphere_tile(fit, image, name="", max_px=160):
+    """A small crop of ``image`` around one fitted sphere with its model curve in crop
+    pixels, and a label (``name``: the file's, say), for :func:`plot_contact_sheet`."""
+    img = _turned(image, fit.edge_map.rotation)
+    curve = _fit_curve_px(fit)
+    levelled = fit.model_curve()
+    cap = levelled[levelled[:, 1] > 0.02 * levelled[:, 1].max()]
+    body = fit.edge_map.to_pixels(fit.edge.to_input_frame(cap))
+    (cmin, rmin), (cmax, rmax) = body.min(axis=0), body.max(axis=0)
+    size = 1.3 * max(cmax - cmin, rmax - rmin, 20.0)
+    c0 = int(max(0.5 * (cmin + cmax) - size / 2, 0))
+    r0 = int(max(rmax + 0.2 * size - size, 0))
+    c1, r1 = int(min(c0 + size, img.shape[1])), int(min(r0 + size, img.shape[0]))
+    step = max(1, int(np.ceil(max(r1 - r0, c1 - c0) / max_px)))
+    crop = img[r0:r1:step, c0:c1:step].astype(np.float32)
+    inside = (curve[:, 0] >= c0) & (curve[:, 0] < c1) & (curve[:, 1] >= r0) & (curve[:, 1] < r1)
+    line = np.where(inside[:, None], (curve - [c0, r0]) / step, np.nan)
+    flags = ", ".join(fit.flags)
+    frame = f" f{fit.frame}" if fit.frame != "" else ""
+    label = (f"{_short(name, 22)} #{fit.sphere}{frame}\nk={fit.k:.3g} w={fit.w:.3f}"
+             + (f"\n[{flags}]" if flags else ""))
+    return {"image": crop, "curve": line, "label": label, "flagged": bool(flags)}
+
+
+def plot_contact_sheet(tiles, title=None, columns=8):
+    """Many fitted spheres at a glance: one small panel per :func:`sphere_tile`, the
+    flagged ones framed in purple.  Returns the figure."""
+    import matplotlib.pyplot as plt
+    columns = max(1, min(columns, len(tiles)))
+    rows = max(1, int(np.ceil(len(tiles) / columns)))
+    fig, axs = plt.subplots(rows, columns, figsize=(1.6 * columns, 1.9 * rows + 0.3), squeeze=False)
+    for ax in axs.ravel():
+        ax.set_axis_off()
+    for ax, tile in zip(axs.ravel(), tiles):
+        ax.imshow(tile["image"], cmap="gray", vmin=0, vmax=1)
+        ax.plot(tile["curve"][:, 0], tile["curve"][:, 1], "-", color="tab:red", lw=0.7)
+        ax.set_title(tile["label"], fontsize=5.5, color="tab:purple" if tile["flagged"] else "black")
+        if tile["flagged"]:
+            ax.set_axis_on()
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for spine in ax.spines.values():
+                spine.set_color("tab:purple")
+                spine.set_linewidth(1.5)
+    if title:
+        fig.suptitle(title, fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_time_series(fits, length_unit_name="um"):
+    """A stack's spheres over time: cap height h / R0, contact radius and foot volume
+    (``dV / V0``) against the frame's time (or number), one line per sphere.  ``fits``:
+    the :class:`~xec_nlp.measure.fit.ProfileFit` of every frame (with ``frame`` and
+    ``sphere`` set, and ``time_s`` where the file has it).  Returns the figure."""
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 3, figsize=(10, 3.0))
+    by_sphere = {}
+    for f in fits:
+        by_sphere.setdefault(f.sphere, []).append(f)
+    timed = all(math.isfinite(getattr(f, "time_s", math.nan)) for f in fits)
+    for sphere, seq in sorted(by_sphere.items()):
+        seq.sort(key=lambda f: f.frame)
+        t = [f.time_s if timed else f.frame for f in seq]
+        sol = [f.solution for f in seq]
+        axs[0].plot(t, [s.h for s in sol], "o-", ms=3, label=f"sphere {sphere}")
+        axs[1].plot(t, [s.profile[0, 0] * f.R0 for s, f in zip(sol, seq)], "o-", ms=3)
+        axs[2].plot(t, [s.foot_volume / (4 * math.pi / 3) for s in sol], "o-", ms=3)
+    for ax, name in zip(axs, ("cap height h / R0", f"contact radius [{length_unit_name}]",
+                              "foot volume dV / V0")):
+        ax.set_xlabel("time [s]" if timed else "frame")
+        ax.set_ylabel(name)
+    axs[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,310 @@
+"""A field of view: the glass line across the frame and every object standing on it.
+
+Room: *measurement* (images).  A microscope's field shows several spheres on one
+glass, some cut by the frame's border, dust, a neighbour touching another.  The
+pixel work is :mod:`~xec_nlp.measure.segment`'s (the dark phase, its outline);
+here the frame is read as a whole:
+
+1. *Orientation.*  The glass is brought to the bottom (a glass along a side border
+   by :func:`~xec_nlp.measure.segment.quarter_turns`, one along the top by half a turn).
+2. *One glass line for the frame.*  The dark component along the bottom border is
+   the glass with every sphere on it; its upper envelope, column by column, is the
+   glass where no sphere stands and bumps where one does.  A line through two
+   envelope columns, within ``max_tilt_deg``, is scored by the columns it passes
+   within 2 px of, less twice the columns whose envelope lies below it (glass has
+   nothing under its top); the best is refined by least squares on those columns, then
+   on the sub-pixel outline of the glass far from every object (its scatter there is
+   the noise of the frame's edge).
+3. *Objects.*  The dark phase more than 2 px above the line falls apart into one
+   piece per object.  Pieces lower than :data:`SPECK_HEIGHT_PX` (or a tenth of the
+   tallest) are dust.  Each other piece is an object: *cut* when it reaches the left or
+   right border (or the top one over more than half its width), *touching a
+   neighbour* when its outline has two tops or its foot meets the next object's,
+   *not on the glass* when its lowest point is more than 4 px above the line; these
+   are reported, never fitted.  A top clipped over less than half the object's width
+   is fitted on the edge that is seen, with a warning.
+4. *Each sphere's edge* is the frame's outline between the midpoints to its
+   neighbours (at most its own width beyond its foot), levelled on the frame's line
+   (:func:`~xec_nlp.measure.edges.level_on_line`).
+
+Fitting the objects is :mod:`~xec_nlp.measure.field_fit`'s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .segment import _skimage, contour_points, phases, quarter_turns, sphere_level
+
+#: pieces of the dark phase above the glass lower than this [px] (or than a tenth of the
+#: tallest object) are dust
+SPECK_HEIGHT_PX = 6.0
+#: an object whose lowest point is this far above the glass line [px] does not stand on it
+FLOATING_PX = 4.0
+#: feet of two objects closer than this [px] at 2 px above the glass touch
+TOUCH_PX = 3.0
+
+
+@dataclass
+class FieldObject:
+    """One object on (or above) the glass of a field of view.
+
+    Attributes
+    ----------
+    columns : tuple of int
+        First and last column of its footprint 2 px above the glass (turned frame).
+    territory : tuple of int
+        The columns of the frame's outline that belong to it.
+    apex_px : tuple of float
+        ``(column, row)`` of its highest point (turned frame).
+    height_px : float
+        Height of its top above the glass line [px].
+    refusal : str or None
+        Why it is not fitted (cut by a border, touching a neighbour, not on the
+        glass); None for a sphere to fit.
+    warnings : list of str
+    """
+
+    columns: tuple
+    territory: tuple = (0, 0)
+    apex_px: tuple = (math.nan, math.nan)
+    height_px: float = 0.0
+    refusal: str | None = None
+    warnings: list = field(default_factory=list)
+
+
+@dataclass
+class Field:
+    """A field of view read as a whole (the turned frame: glass at the bottom).
+
+    Attributes
+    ----------
+    g : numpy.ndarray
+        The smoothed, illumination-corrected grey image.
+    rotation : int
+        Quarter turns (``numpy.rot90``'s ``k``) given to the image.
+    line : tuple
+        The glass line ``row = slope * column + intercept`` [px].
+    noise_px : float
+        Scatter of the glass outline about the line, far from the objects [px].
+    outline : numpy.ndarray
+        ``(N, 2)`` sub-pixel outline ``(row, column)`` of the glass and everything on it.
+    objects : list of FieldObject
+        Left to right.
+    level, levels, inverted :
+        The outline level, the air's and the spheres' grey, whether the image was
+        bright objects on dark air.
+    specks : int
+        Dust pieces left out.
+    shape : tuple
+        Rows and columns of the turned frame (``g`` may be dropped to save memory).
+    """
+
+    g: np.ndarray
+    rotation: int
+    line: tuple
+    noise_px: float
+    outline: np.ndarray
+    objects: list
+    level: float
+    levels: tuple
+    inverted: bool
+    specks: int = 0
+    warnings: list = field(default_factory=list)
+    shape: tuple = ()
+
+    def glass_row(self, col):
+        slope, icpt = self.line
+        return slope * np.asarray(col, dtype=float) + icpt
+
+    def original_px(self, col, row) -> tuple:
+        """``(column, row)`` of a turned-frame point in the image as given."""
+        return original_px(col, row, self.rotation, self.shape)
+
+
+def original_px(col, row, rotation, shape) -> tuple:
+    """``(column, row)`` in the image as given of a point of the image turned by
+    ``numpy.rot90(image, rotation)``, whose shape is ``shape``."""
+    rows, cols = shape
+    k = rotation % 4
+    if k == 0:
+        return float(col), float(row)
+    if k == 1:                         # rot90(k=1) takes (r, c) of the original to (C-1-c, r)
+        return float(rows - 1 - row), float(col)
+    if k == 2:
+        return float(cols - 1 - col), float(rows - 1 - row)
+    return float(row), float(cols - 1 - col)
+
+
+def _envelope(glass):
+    """Row of the glass component's top in each column (NaN where it has none)."""
+    has = glass.any(axis=0)
+    top = np.argmax(glass, axis=0).astype(float)
+    top[~has] = np.nan
+    return top
+
+
+def _line_through(cols, tops, max_tilt, rng, trials=3000):
+    """The envelope's glass line by consensus (module docs, step 2): ``(slope, intercept)``."""
+    ok = np.isfinite(tops)
+    c, t = cols[ok], tops[ok]
+    if c.size < 10:
+        raise ValueError("no glass band along the bottom of the view")
+    i, j = rng.integers(c.size, size=(2, trials))
+    keep = np.abs(c[j] - c[i]) > 0.05 * c.size
+    i, j = i[keep], j[keep]
+    slope = (t[j] - t[i]) / (c[j] - c[i])
+    good = np.abs(slope) <= math.tan(max_tilt)
+    slope, icpt = slope[good], t[i][good] - slope[good] * c[i][good]
+    if slope.size == 0:
+        raise ValueError("no glass band along the bottom of the view")
+    score = np.zeros(slope.size)
+    for a in range(0, slope.size, 256):                  # (candidates, columns) in blocks
+        d = t[None, :] - (slope[a:a + 256, None] * c[None, :] + icpt[a:a + 256, None])
+        score[a:a + 256] = (np.abs(d) <= 2.0).sum(axis=1) - 2.0 * (d > 3.0).sum(axis=1)
+    best = int(np.argmax(score))
+    a, b = slope[best], icpt[best]
+    for tol in (2.0, 1.5):
+        inl = np.abs(t - (a * c + b)) <= tol
+        if inl.sum() < 2:
+            break
+        a, b = np.polyfit(c[inl], t[inl], 1)
+    return float(a), float(b)
+
+
+def _refined(outline, line, objects_cols, cols):
+    """The line fitted to the sub-pixel glass outline away from every object, and its scatter."""
+    a, b = line
+    r, c = outline[:, 0], outline[:, 1]
+    away = np.ones(len(c), dtype=bool)
+    for c0, c1, margin in objects_cols:
+        away &= (c < c0 - margin) | (c > c1 + margin)
+    sigma = math.nan
+    for _ in range(3):
+        d = r - (a * c + b)
+        near = away & (np.abs(d) < 2.0)
+        if near.sum() < 20:
+            break
+        a, b = np.polyfit(c[near], r[near], 1)
+        d = r[near] - (a * c[near] + b)
+        sigma = 1.4826 * float(np.median(np.abs(d - np.median(d))))
+    return (float(a), float(b)), sigma
+
+
+def _two_tops(heights):
+    """Whether an object's height profile has two tops (two objects merged): a dip
+    between higher columns on both sides of it, deeper than 5 px and 15 % of the height
+    (the smaller top's prominence)."""
+    h = np.convolve(heights, np.ones(5) / 5, mode="same")
+    dip = np.minimum(np.maximum.accumulate(h), np.maximum.accumulate(h[::-1])[::-1]) - h
+    return float(dip.max()) > max(5.0, 0.15 * float(h.max()))
+
+
+def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
+    """The glass line and the objects of a field of view (module docs); ``img`` is
+    :func:`~xec_nlp.measure.segment.load_image`'s output."""
+    ski = _skimage()
+    from scipy import ndimage
+    turns = quarter_turns(img)
+    view = np.rot90(img, turns) if turns else img
+    g, mask, inv, needle, air, dark = phases(view, inverted)
+    depth = max(2, mask.shape[0] // 100)
+    if mask[:depth].mean() > mask[-depth:].mean():        # the glass along the top
+        turns = (turns + 2) % 4
+        view = np.rot90(img, turns)
+        g, mask, inv, needle, air, dark = phases(view, inv)
+    rows, cols = mask.shape
+    labels = ski.measure.label(mask)
+    bottom = np.bincount(labels[-depth:].ravel(), minlength=labels.max() + 1)
+    bottom[0] = 0
+    if bottom.max() < 0.5 * depth * cols:
+        raise ValueError("no glass band along the bottom of the view (nor along another border)")
+    glass = ndimage.binary_fill_holes(labels == np.argmax(bottom))
+    line = _line_through(np.arange(cols, dtype=float), _envelope(glass),
+                         math.radians(max_tilt_deg), np.random.default_rng(rng))
+    filled = ndimage.binary_fill_holes(mask)
+    rr = np.arange(rows)[:, None]
+    above = filled & (rr < (line[0] * np.arange(cols) + line[1])[None, :] - 2.0)
+    objects, specks = _objects(above, line, glass)
+    level, dark = sphere_level(g, glass, air, dark)
+    outline = contour_points(g, glass, level)
+    line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
+                                            6.0)
+                                           for o in objects], cols)
+    fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
+                level=level, levels=(air, dark), inverted=inv, specks=specks, shape=g.shape)
+    if needle:
+        fld.warnings.append("a needle or pipette reaching down from the top border was cut off")
+    if specks:
+        fld.warnings.append(f"{specks} speck(s) of dust on the glass or in the air left out")
+    if turns:
+        fld.warnings.append(f"the view was turned by {90 * (turns if turns != 3 else -1)} degrees "
+                            "to bring the glass to the bottom")
+    _territories(objects, cols)
+    return fld
+
+
+def _objects(above, line, glass):
+    """The objects above the glass (module docs, step 3) and the number of specks."""
+    ski = _skimage()
+    rows, cols = above.shape
+    labels = ski.measure.label(above)
+    found = []
+    for region in ski.measure.regionprops(labels):
+        r0, c0, r1, c1 = region.bbox
+        rr, cc = region.coords[:, 0], region.coords[:, 1]
+        lift = line[0] * cc + line[1] - rr                  # height of each pixel above the glass
+        found.append((c0, c1 - 1, float(lift.max()), float(lift.min()), region, r0))
+    tallest = max((f[2] for f in found), default=0.0)
+    objects, specks = [], 0
+    for c0, c1, height, lowest, region, r0 in sorted(found, key=lambda f: f[0]):
+        if height < max(SPECK_HEIGHT_PX, 0.1 * tallest):
+            specks += 1
+            continue
+        rr, cc = region.coords[:, 0], region.coords[:, 1]
+        top = int(np.argmin(rr))
+        obj = FieldObject(columns=(int(c0), int(c1)), apex_px=(float(cc[top]), float(rr[top])),
+                          height_px=height)
+        heights = np.zeros(c1 - c0 + 1)
+        np.maximum.at(heights, cc - c0, line[0] * cc + line[1] - rr)
+        chord = int((rr == 0).sum())
+        if c0 <= 1 or c1 >= cols - 2:
+            obj.refusal = f"cut by the {'left' if c0 <= 1 else 'right'} border of the view: not whole"
+        elif chord > 0.5 * (c1 - c0 + 1):
+            obj.refusal = (f"cut by the top border over {chord} px of its {c1 - c0 + 1} px width: "
+                           "too little of it is seen")
+        elif lowest > FLOATING_PX:
+            obj.refusal = (f"not standing on the glass: its lowest point is {lowest:.0f} px above "
+                           "the glass line")
+        elif _two_tops(heights):
+            obj.refusal = "touching a neighbour: two objects merged into one outline"
+        elif chord:
+            obj.warnings.append(f"its top is clipped by the top border over {chord} px: fitted "
+                                "on the edge that is seen")
+        objects.append(obj)
+    for left, right in zip(objects[:-1], objects[1:]):
+        if right.columns[0] - left.columns[1] < TOUCH_PX:
+            for o in (left, right):
+                o.refusal = o.refusal or "touching a neighbour at the glass: their feet meet"
+    return objects, specks
+
+
+def _territories(objects, cols):
+    """Each object's columns of the outline: to the midpoints between it and its
+    neighbours, at most its own width beyond its foot."""
+    for i, o in enumerate(objects):
+        c0, c1 = o.columns
+        width = c1 - c0 + 1
+        lo = 0 if i == 0 else 0.5 * (objects[i - 1].columns[1] + c0)
+        hi = cols - 1 if i == len(objects) - 1 else 0.5 * (c1 + objects[i + 1].columns[0])
+        o.territory = (int(max(lo, c0 - width)), int(min(hi, c1 + width)))
+
+
+def object_points(fld: Field, obj: FieldObject) -> np.ndarray:
+    """The frame's outline points ``(row, column)`` in ``obj``'s territory."""
+    c = fld.outline[:, 1]
+    lo, hi = obj.territory
+    return fld.outline[(c >= lo) & (c <= hi)]

@@ -1,0 +1,180 @@
+"""Fits of every sphere in a field of view: one result per object, fitted or refused.
+
+Room: *measurement* (images).  :func:`fit_field` reads the frame as a whole
+(:func:`~xec_nlp.measure.field.read_field`: one glass line, the objects on it) and
+fits each sphere on its own edge with the fit of a single view
+(:func:`~xec_nlp.measure.image.fit_edge_map`).  An object cut by a border, touching
+a neighbour or not standing on the glass gets its row with the reason, never a fit.
+A view with one sphere and nothing else is fitted exactly as
+:func:`~xec_nlp.measure.image.fit_image` fits it, and so is a view whose glass
+does not reach a border (no band to read the frame by).
+"""
+
+from __future__ import annotations
+
+import math
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .edges import level_on_line
+from .field import Field, object_points, original_px, read_field
+from .image import (CONTACT_MASK_PX, check_pixel_size, edge_map, edges_from_image, fit_edge_map,
+                    frame_points, image_warnings)
+from .segment import load_image
+
+
+@dataclass
+class SphereResult:
+    """One object of a field of view.
+
+    Attributes
+    ----------
+    sphere : int
+        Its number, 1, 2, ... from left to right (glass at the bottom).
+    x_px, y_px : float
+        Where its axis meets the glass, in pixels of the image as given (column, row).
+    fit : ProfileFit or None
+        The fit (None when refused or failed).
+    reason : str or None
+        Why there is no fit: a refusal (cut by a border, touching a neighbour, not on
+        the glass) or the fit's error.
+    """
+
+    sphere: int
+    x_px: float
+    y_px: float
+    fit: object = None
+    reason: str | None = None
+
+    def row(self) -> dict:
+        """A flat dict for a CSV row (the fit's :meth:`~xec_nlp.measure.fit.ProfileFit.row`)."""
+        out = {"sphere": self.sphere, "x_px": self.x_px, "y_px": self.y_px}
+        if self.fit is None:
+            out.update(success=False, message=f"refused: {self.reason}")
+            return out
+        out.update(self.fit.row())
+        emap = self.fit.edge_map
+        if emap is not None:
+            out["contact_angle_left"], out["contact_angle_right"] = emap.contact_angles
+        return out
+
+
+@dataclass
+class FieldFit:
+    """Result of :func:`fit_field`: every object of the view, left to right.
+
+    Attributes
+    ----------
+    spheres : list of SphereResult
+    pixel_size : float
+    field : Field or None
+        The frame as read (None when the view was fitted as a single sphere).
+    warnings : list of str
+        About the view as a whole.
+    """
+
+    spheres: list
+    pixel_size: float
+    field: Field | None = None
+    warnings: list = dataclasses.field(default_factory=list)
+
+    @property
+    def fits(self) -> list:
+        """The spheres' fits, without the refused ones."""
+        return [s.fit for s in self.spheres if s.fit is not None]
+
+    def rows(self) -> list:
+        return [s.row() for s in self.spheres]
+
+
+def _position(fit):
+    """Where a fit's axis meets its glass, in pixels of the image as given."""
+    emap = fit.edge_map
+    foot = fit.edge.to_input_frame(np.array([[fit.theta[3], 0.0]]))[0]
+    col, row = emap.to_pixels(foot[None, :])[0]
+    return original_px(col, row, emap.rotation, emap.shape)
+
+
+def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, inverted=None,
+              model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True,
+              warm_start=None) -> FieldFit:
+    """Fit every sphere of a field of view (see the module docs).
+
+    Parameters
+    ----------
+    image : array_like or path
+    pixel_size : float
+        In the unit of ``length_unit`` metres (default um), together 1 nm .. 1 mm.
+    library, gamma, length_unit, inverted, model, contact_mask_px, move_grey_glass :
+        As for :func:`~xec_nlp.measure.image.fit_image`.
+    warm_start : FieldFit, optional
+        The fit of the previous frame of a stack: each sphere starts from the fit of
+        the sphere nearest to it there.
+
+    Returns
+    -------
+    FieldFit
+        One :class:`SphereResult` per object; a sphere whose fit fails has its error as
+        its ``reason``.
+    """
+    check_pixel_size(pixel_size, length_unit)
+    pixel_size = float(pixel_size)
+    img = load_image(image)
+    options = dict(gamma=gamma, length_unit=length_unit, model=model,
+                   contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
+    try:
+        fld = read_field(img, inverted=inverted)
+    except ValueError as err:
+        fld, why = None, str(err)
+    single = fld is not None and len(fld.objects) == 1 and fld.objects[0].refusal is None
+    if fld is None or single:
+        emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=None)
+        if fld is not None:
+            emap.warnings.extend(w for w in fld.objects[0].warnings if w not in emap.warnings)
+        fit = fit_edge_map(emap, library, warm_start=_nearest(warm_start, None), **options)
+        x, y = _position(fit)
+        notes = [] if fld is not None else [f"read as a view of one sphere ({why})"]
+        return FieldFit([SphereResult(1, x, y, fit)], pixel_size, None, notes)
+    if not fld.objects:
+        raise ValueError("no object stands on the glass of this view")
+    out = FieldFit([], pixel_size, fld, list(fld.warnings))
+    rows = fld.g.shape[0]
+    a, b = fld.line
+    sigma = (fld.noise_px if math.isfinite(fld.noise_px) else 0.5) * pixel_size
+    for number, obj in enumerate(fld.objects, start=1):
+        mid = 0.5 * (obj.columns[0] + obj.columns[1])
+        x, y = fld.original_px(mid, fld.glass_row(mid))
+        result = SphereResult(number, x, y)
+        out.spheres.append(result)
+        if obj.refusal:
+            result.reason = obj.refusal
+            continue
+        pts = frame_points(object_points(fld, obj), rows, pixel_size)
+        try:
+            offset = (mid * pixel_size, (rows - 1 - (a * mid + b)) * pixel_size)
+            edge = level_on_line(pts[:, 0], pts[:, 1], math.atan(-a), offset, sigma)
+            emap = edge_map(fld.g, pts, edge, fld.level, fld.levels, pixel_size, fld.inverted,
+                            image_warnings(img) + obj.warnings, rotation=fld.rotation,
+                            line_given=True)
+            fit = fit_edge_map(emap, library, warm_start=_nearest(warm_start, (x, y)), **options)
+        except ValueError as err:
+            result.reason = f"not fitted: {err}"
+            continue
+        result.fit = fit
+        result.x_px, result.y_px = _position(fit)
+    return out
+
+
+def _nearest(previous: FieldFit | None, at):
+    """The fit of ``previous`` nearest to ``at`` (x, y) [px] (any, for a single view)."""
+    if previous is None:
+        return None
+    fitted = [s for s in previous.spheres if s.fit is not None]
+    if not fitted:
+        return None
+    if at is None:
+        return fitted[0].fit if len(fitted) == 1 else None
+    best = min(fitted, key=lambda s: math.hypot(s.x_px - at[0], s.y_px - at[1]))
+    return best.fit
