@@ -16,8 +16,8 @@ here the frame is read as a whole:
    on the sub-pixel outline of the glass far from every object (its scatter there is
    the noise of the frame's edge).
 3. *Objects.*  The dark phase more than 2 px above the line falls apart into one
-   piece per object.  Pieces lower than :data:`SPECK_HEIGHT_PX` (or a tenth of the
-   tallest) are dust.  Each other piece is an object: *cut* when it reaches the left or
+   piece per object.  Pieces lower than :data:`SPECK_HEIGHT_PX` (or 5 % of the
+   tallest) are dust, and their outline is left out of every sphere's edge.  Each other piece is an object: *cut* when it reaches the left or
    right border (or the top one over more than half its width), *touching a
    neighbour* when its outline has two tops or its foot meets the next object's,
    *not on the glass* when its lowest point is more than 4 px above the line; these
@@ -39,9 +39,9 @@ import numpy as np
 
 from .segment import _skimage, contour_points, phases, quarter_turns, sphere_level
 
-#: pieces of the dark phase above the glass lower than this [px] (or than a tenth of the
-#: tallest object) are dust
-SPECK_HEIGHT_PX = 6.0
+#: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
+#: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
+SPECK_HEIGHT_PX = 8.0
 #: an object whose lowest point is this far above the glass line [px] does not stand on it
 FLOATING_PX = 4.0
 #: feet of two objects closer than this [px] at 2 px above the glass touch
@@ -234,12 +234,13 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)
+    outline = _without_specks(outline, line, specks)
     fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
-                level=level, levels=(air, dark), inverted=inv, specks=specks, shape=g.shape)
+                level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape)
     if needle:
         fld.warnings.append("a needle or pipette reaching down from the top border was cut off")
     if specks:
-        fld.warnings.append(f"{specks} speck(s) of dust on the glass or in the air left out")
+        fld.warnings.append(f"{len(specks)} speck(s) of dust on the glass or in the air left out")
     if turns:
         fld.warnings.append(f"the view was turned by {90 * (turns if turns != 3 else -1)} degrees "
                             "to bring the glass to the bottom")
@@ -248,7 +249,7 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
 
 
 def _objects(above, line, glass):
-    """The objects above the glass (module docs, step 3) and the number of specks."""
+    """The objects above the glass (module docs, step 3) and the specks' columns."""
     ski = _skimage()
     rows, cols = above.shape
     labels = ski.measure.label(above)
@@ -259,10 +260,10 @@ def _objects(above, line, glass):
         lift = line[0] * cc + line[1] - rr                  # height of each pixel above the glass
         found.append((c0, c1 - 1, float(lift.max()), float(lift.min()), region, r0))
     tallest = max((f[2] for f in found), default=0.0)
-    objects, specks = [], 0
+    objects, specks = [], []
     for c0, c1, height, lowest, region, r0 in sorted(found, key=lambda f: f[0]):
-        if height < max(SPECK_HEIGHT_PX, 0.1 * tallest):
-            specks += 1
+        if height < max(SPECK_HEIGHT_PX, 0.05 * tallest):
+            specks.append((int(c0), int(c1 - 1)))
             continue
         rr, cc = region.coords[:, 0], region.coords[:, 1]
         top = int(np.argmin(rr))
@@ -290,6 +291,15 @@ def _objects(above, line, glass):
             for o in (left, right):
                 o.refusal = o.refusal or "touching a neighbour at the glass: their feet meet"
     return objects, specks
+
+
+def _without_specks(outline, line, specks):
+    """The outline without the dust standing on the glass (its points above the line)."""
+    r, c = outline[:, 0], outline[:, 1]
+    drop = np.zeros(len(c), dtype=bool)
+    for c0, c1 in specks:
+        drop |= (c >= c0 - 3) & (c <= c1 + 3) & (r < line[0] * c + line[1] - 1.5)
+    return outline[~drop]
 
 
 def _territories(objects, cols):

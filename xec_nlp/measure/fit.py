@@ -186,6 +186,17 @@ def _capped_cost(attempt, weights, cap):
     return float(np.sum(weights * np.minimum(attempt.distances, cap) ** 2))
 
 
+def _on_library_edge(library, k, w, theta, start):
+    """Whether a fit ends outside the library's rectangle, on its boundary (where a start
+    that could not move stays), or where it started: the start was all it had."""
+    if k < K_LIQUID:
+        return False                   # the liquid limit, reported as a bound instead
+    ks, ws = library.ks, library.ws
+    unmoved = abs(theta[0] - math.log(start[0])) < 1e-6 and abs(theta[1] - start[1]) < 1e-6
+    return (not library.contains(k, w) or k >= 0.99 * ks.max() or k <= 1.01 * ks.min()
+            or w <= 1.01 * ws.min() or unmoved)
+
+
 def _misfit(distances, weights, noise):
     """rms distance of *all* points, each capped at 6 noise (a stray counts, but as one
     point of the edge far off, not as its distance), over the clean noise."""
@@ -202,7 +213,8 @@ def _troubles(attempt, weights, noise, library):
         out.append("dropped")
     if _misfit(attempt.distances, weights, noise) > MISFIT_LIMIT:
         out.append("misfit")
-    if not library.contains(math.exp(attempt.theta[0]), attempt.theta[1]):
+    if _on_library_edge(library, math.exp(attempt.theta[0]), attempt.theta[1], attempt.theta,
+                        attempt.start):
         out.append("library_edge")
     return out
 
@@ -278,8 +290,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     rms = float(math.sqrt(np.sum(kept_w * (r / sq_w[keep]) ** 2) / np.sum(kept_w)))
     rms_all = float(math.sqrt(np.sum(weights * best.distances**2) / np.sum(weights)))
     misfit = _misfit(best.distances, weights, noise)
-    cov = covariance(J, r, side, s, sq_w[keep], edge.on_substrate[keep], edge_position, misfit,
-                     MISFIT_LIMIT)
+    cov = covariance(J, r, side, s, sq_w[keep], edge.on_substrate[keep], edge_position, misfit)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     k, w, R0 = math.exp(theta[0]), float(theta[1]), math.exp(theta[2])
     warnings, notes, flags = list(edge.warnings), [], []
@@ -291,10 +302,10 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
                         f"points {rms_all:.3g}): strays, dirt, or a shape the model does not make")
     if tried > 1:
         notes.append(f"{tried} library starts tried, the best kept")
-    if not library.contains(k, w) and k >= K_LIQUID:
+    if _on_library_edge(library, k, w, theta, best.start):
         flags.append("library_edge")
-        notes.append(f"outside the library range ({library.describe()}): the fit is not bounded "
-                     f"by it, but check the start; nearest library node k={best.start[0]:g}, "
+        notes.append(f"on or outside the library's edge ({library.describe()}): the fit is not "
+                     f"bounded by it, but check the start; library start k={best.start[0]:g}, "
                      f"w={best.start[1]:g}")
     if math.isfinite(misfit) and misfit > MISFIT_LIMIT:
         flags.append("misfit")

@@ -76,15 +76,15 @@ def edge_shift_effect(J, sq_w, shift) -> np.ndarray:
     return step / scale
 
 
-def covariance(J, r, groups, order, sq_w, glass, edge_position=0.0, misfit=math.nan, limit=2.0):
-    """The fit's covariance: :func:`hac_covariance`, widened by ``(misfit / limit)^2``
-    when the residuals exceed ``limit`` times the clean noise, plus the outer products
+def covariance(J, r, groups, order, sq_w, glass, edge_position=0.0, misfit=math.nan):
+    """The fit's covariance: :func:`hac_covariance`, widened by ``misfit^2`` when the
+    residuals exceed the clean noise (``misfit > 1``), plus the outer products
     of :func:`edge_shift_effect` for the sphere's outline and for the glass (``glass``:
     the points on it) each moving by ``edge_position`` (one sigma, independently: two
     interfaces of their own grey and focus)."""
     cov, _ = hac_covariance(J, r, groups, order)
-    if math.isfinite(misfit) and misfit > limit:
-        cov = cov * (misfit / limit) ** 2
+    if math.isfinite(misfit) and misfit > 1.0:
+        cov = cov * misfit**2
     if edge_position > 0:
         for part in (~glass, glass):
             d = edge_shift_effect(J, sq_w, edge_position * part)

@@ -1,0 +1,347 @@
+"""Fields of view, microscope files and error bars that hold when the model does not fit.
+
+Test data: fields rendered by ``synthetic.render_field`` (no code shared with the fit)
+from profiles solved at n = 400, fitted with an n = 100 library and model; analytic
+spherical caps for liquid drops; TIFF files written with tifffile's own ImageJ and
+OME writers.
+"""
+import csv
+import math
+
+import numpy as np
+import pytest
+
+import xec_nlp
+from xec_nlp.measure import library as lib_mod, synthetic as syn
+
+pytest.importorskip("skimage")
+tifffile = pytest.importorskip("tifffile")
+
+B_OVER_K = lib_mod.b_over_k_from_poisson(lib_mod.PAPER_NU)
+GAMMA, K_PA, W = 0.05, 6000.0, 1.8 * 0.05          # one material: k = K R0 / gamma
+
+
+@pytest.fixture(scope="module")
+def library():
+    return lib_mod.build_library(np.geomspace(0.05, 500, 25),
+                                 [0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.85, 1.98], n=100)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return xec_nlp.XECModel(n=100)
+
+
+def truth(k, w, **kw):
+    return xec_nlp.solve_xec(k, w, b=B_OVER_K * k, n=400, **kw).profile
+
+
+def within(fit, k, w, R0, k_tol=0.10, w_tol=0.02, R0_tol=0.01):
+    """The issue's tolerances, or an error within 2.5 sigma with sigma at most 2.5x them."""
+    def ok(value, std, true, tol):
+        return abs(value - true) < tol or (abs(value - true) <= 2.5 * std and std <= 2.5 * tol)
+    return (ok(fit.k, fit.k_std, k, k_tol * k) and ok(fit.w, fit.w_std, w, w_tol)
+            and ok(fit.R0, fit.R0_std, R0, R0_tol * R0))
+
+
+def layout(radii, gaps, first=None, px=0.4):
+    """Spheres of the material in a row: ``(profile, R0, x)`` with ``gaps`` [R0 of the
+    left one] between neighbouring feet; ``first``: the first axis' x."""
+    spheres, x = [], first
+    for i, R0 in enumerate(radii):
+        prof = truth(K_PA * R0 * 1e-6 / GAMMA, W / GAMMA)
+        half = float(prof[:, 0].max()) * R0
+        if x is None:
+            x = half + 30 * px
+        elif i:
+            prev_prof, prev_R0, prev_x = spheres[-1]
+            x = prev_x + float(prev_prof[:, 0].max()) * prev_R0 + gaps[i - 1] * prev_R0 + half
+        spheres.append((prof, R0, x))
+    return spheres
+
+
+FIELDS = {
+    # radii [um], gaps [R0], first axis x [um] (None: whole), image (rows, cols), options
+    "five, cut left and right, dust, tilt, 8 bit": (
+        (10, 25, 15, 40, 12), (0.4, 2.0, 0.2, 1.0), -5.0, (300, 1400),
+        dict(dust=8, tilt_deg=2.5, bits=8, glass_row=0.8)),
+    # the top border 0.05 R0 under the 45 um sphere's apex (54.7 um high), 39 um under
+    # the 70 um one's (91.8 um)
+    "three, a clipped apex and one cut by the top, 16 bit, vignetting": (
+        (20, 45, 70), (0.6, 0.5), None, (180, 1200),
+        dict(bits=16, vignette=0.3, glass_row=(54.69 - 0.05 * 45) / 0.4 / 180)),
+    "two small ones and one 60 um, uneven light": (
+        (8, 12, 60), (1.5, 1.2), None, (360, 1300),
+        dict(gradient=0.4, noise=0.03, glass_row=0.85)),
+}
+
+
+@pytest.mark.parametrize("name", list(FIELDS))
+def test_every_whole_sphere_of_a_field_fits_and_every_cut_one_is_refused(name, library, model):
+    from xec_nlp.measure.field_fit import fit_field
+    radii, gaps, first, shape, opts = FIELDS[name]
+    px = 0.4
+    spheres = layout(radii, gaps, first, px)
+    img, info = syn.render_field(spheres, px, shape, rng=3, **opts)
+    result = fit_field(img, px, library, model=model)
+    assert result.field is not None and len(result.spheres) == len(radii), \
+        [(s.sphere, s.x_px, s.reason) for s in result.spheres]
+    for (prof, R0, x), t, s in zip(spheres, info, result.spheres):    # both left to right
+        if t["whole"] or (t["cut"] == "top" and R0 == 45):
+            assert abs(s.x_px - t["axis_px"][0]) < 2.0 and abs(s.y_px - t["axis_px"][1]) < 2.0
+            k = K_PA * R0 * 1e-6 / GAMMA
+            assert s.fit is not None, s.reason
+            assert within(s.fit, k, W / GAMMA, R0), (R0, s.fit.k, s.fit.k_std, s.fit.w,
+                                                     s.fit.w_std, s.fit.R0, s.fit.R0_std)
+        else:
+            assert s.fit is None and f"cut by the {t['cut']} border" in s.reason, (t, s.reason)
+    if "clipped" in name:
+        clipped = min(result.spheres, key=lambda s: abs(s.x_px - info[1]["axis_px"][0]))
+        assert any("clipped by the top border" in w for w in clipped.fit.warnings)
+
+
+def test_a_field_of_one_material_gives_its_gamma_and_W(library, model):
+    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.population import fit_population
+    spheres = layout((10, 18, 30, 45), (0.5, 0.8, 0.4), None)
+    img, _ = syn.render_field(spheres, 0.4, (260, 1250), rng=5, dust=4, tilt_deg=1.0)
+    fits = fit_field(img, 0.4, library, model=model).fits
+    assert len(fits) == 4
+    pop = fit_population(fits, K_PA)
+    assert abs(pop.gamma / GAMMA - 1) < 0.03 and abs(pop.W / W - 1) < 0.03, (pop.gamma, pop.W)
+
+
+def test_touching_and_floating_objects_are_refused_in_their_rows(library, model):
+    from xec_nlp.measure.field_fit import fit_field
+    a, b = layout((20, 20), (0.0,), None)
+    b = (b[0], b[1], b[2] - 4.0)                  # feet overlapping: one outline, two tops
+    c = layout((15,), (), a[2] + 160.0)[0]
+    img, _ = syn.render_field([a, b, c], 0.4, (220, 1100), rng=1)
+    # a dark disc in the air above the glass: not standing on it
+    rr, cc = np.mgrid[0:220, 0:1100]
+    img[(rr - 60) ** 2 + (cc - 1000) ** 2 < 25**2] = img.min()
+    result = fit_field(img, 0.4, library, model=model)
+    reasons = [s.reason or "" for s in result.spheres]
+    assert sum("touching a neighbour" in r for r in reasons) >= 1, reasons
+    assert any("not standing on the glass" in r for r in reasons), reasons
+    fitted = [s for s in result.spheres if s.fit is not None]
+    assert len(fitted) == 1 and within(fitted[0].fit, K_PA * 15e-6 / GAMMA, W / GAMMA, 15)
+
+
+# the issue's table: views whose fits had gone wrong
+def test_two_whole_spheres_of_two_materials(library, model):
+    from xec_nlp.measure.field_fit import fit_field
+    spheres = [(truth(3.0, 1.85), 25.0, 70.0), (truth(1.44, 1.85), 12.0, 200.0)]
+    img, _ = syn.render_field(spheres, 0.2, (320, 1300), rng=2)
+    result = fit_field(img, 0.2, library, model=model)
+    assert [s.fit is not None for s in result.spheres] == [True, True]
+    assert within(result.spheres[0].fit, 3.0, 1.85, 25.0)
+    assert within(result.spheres[1].fit, 1.44, 1.85, 12.0)
+
+
+def test_a_view_with_its_apex_clipped_by_the_top_border(library, model):
+    from xec_nlp.measure.image import fit_image
+    prof = truth(3.0, 1.8)
+    img, _ = syn.render_side_view(prof, 30.0, 0.25, rng=4, glass=(0.8, 0.8))
+    margin_px = int(round(0.35 * 30.0 / 0.25))    # the renderer's margin above the apex
+    cut = img[margin_px + int(round(0.05 * 30.0 / 0.25)):]
+    fit = fit_image(cut, 0.25, library, model=model)
+    assert within(fit, 3.0, 1.8, 30.0), (fit.k, fit.k_std, fit.w, fit.w_std, fit.R0, fit.R0_std)
+    assert not any("needle" in w for w in fit.warnings)
+    assert any("clipped by the top border" in w for w in fit.warnings)
+
+
+def test_a_view_turned_by_90_degrees(library, model):
+    from xec_nlp.measure.image import fit_image
+    img, _ = syn.render_side_view(truth(3.0, 1.8), 25.0, 0.2, rng=1, glass=(0.8, 0.8))
+    for turns in (1, -1):
+        fit = fit_image(np.rot90(img, turns), 0.2, library, model=model)
+        assert within(fit, 3.0, 1.8, 25.0), (turns, fit.k, fit.w, fit.R0)
+        assert any("turned by 90 degrees" in w for w in fit.warnings)
+
+
+def cap(theta_deg, m=400):
+    """A liquid's spherical cap of volume 4 pi / 3 with contact angle theta (exact)."""
+    th = math.radians(theta_deg)
+    R = (4 / (2 - 3 * math.cos(th) + math.cos(th) ** 3)) ** (1 / 3)
+    t = np.linspace(th, 0, m)
+    return np.column_stack([R * np.sin(t), R * (np.cos(t) - math.cos(th))])
+
+
+@pytest.mark.parametrize("angle", [30, 70, 110, 150])
+def test_liquid_drops_fit_their_young_angle_and_k_is_a_bound(angle, library, model):
+    from xec_nlp.measure.image import fit_image
+    img, _ = syn.render_side_view(cap(angle), 20.0, 0.2, rng=angle, psf_px=1.5)
+    fit = fit_image(img, 0.2, library, model=model)
+    assert abs(math.degrees(math.acos(fit.w - 1)) - angle) < 1.0, fit.w
+    assert "k_bound" in fit.flags and math.isnan(fit.k_std)
+    assert math.isfinite(fit.k_upper_95) and fit.k_upper_95 > fit.k
+    assert fit.row()["k_upper_95"] == fit.k_upper_95
+    assert any(f"k < {fit.k_upper_95:.3g} at 95 %" in w for w in fit.warnings)
+
+
+def offset_profile(profile, d):
+    """The profile moved out along its normal by ``d`` [R0] (an edge traced 1 px out)."""
+    t = np.gradient(profile, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    p = profile + d * np.column_stack([t[:, 1], -t[:, 0]])
+    p[:, 1] = np.maximum(p[:, 1], 0.0)
+    return p
+
+
+def stretched(img, factor):
+    from skimage.transform import resize
+    rows, cols = img.shape
+    out = resize(img.astype(float), (rows, int(round(cols * factor))), order=1, preserve_range=True)
+    return out.astype(img.dtype)
+
+
+MISFITS = {
+    # name: (image maker, true k, w, R0, pixel size)
+    "another elastic law (Sneddon), k = 3": (
+        lambda: syn.render_side_view(truth(3.0, 1.8, elastic="sneddon"), 25.0, 0.2, rng=1)[0], 3.0, 1.8, 25.0, 0.2),
+    "another elastic law (Sneddon), k = 30": (
+        lambda: syn.render_side_view(truth(30.0, 1.8, elastic="sneddon"), 25.0, 0.2, rng=1)[0], 30.0, 1.8, 25.0, 0.2),
+    "the edge 1 px out, k = 3": (
+        lambda: syn.render_side_view(offset_profile(truth(3.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
+        3.0, 1.8, 25.0, 0.2),
+    "the edge 1 px out, k = 30": (
+        lambda: syn.render_side_view(offset_profile(truth(30.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
+        30.0, 1.8, 25.0, 0.2),
+    "1 % pixel-aspect stretch": (
+        lambda: stretched(syn.render_side_view(truth(3.0, 1.8), 25.0, 0.2, rng=1)[0], 1.01),
+        3.0, 1.8, 25.0, 0.2),
+    "a 120-degree drop": (
+        lambda: syn.render_side_view(cap(120), 20.0, 0.2, rng=1)[0], None, 0.5, 20.0, 0.2),
+}
+
+
+@pytest.mark.parametrize("name", list(MISFITS))
+def test_shapes_the_model_does_not_make_are_within_3_sigma_or_warned(name, library, model):
+    from xec_nlp.measure.image import fit_image
+    make, k, w, R0, px = MISFITS[name]
+    fit = fit_image(make(), px, library, model=model)
+    errors = [abs(fit.w - w) / fit.w_std, abs(fit.R0 - R0) / fit.R0_std]
+    if k is not None:
+        errors.append(abs(fit.k - k) / fit.k_std)
+    warned = bool({"misfit", "dropped"} & set(fit.flags))
+    assert max(errors) <= 3.0 or warned, (name, errors, fit.flags, fit.misfit)
+    if warned:
+        assert any("the model misses the edge" in s or "were left out" in s for s in fit.warnings)
+
+
+def test_stiff_sphere_is_within_its_sigmas_over_noise_draws(library, model):
+    """The issue's k = 150, w = 1.8, R0 = 20 um at 0.16 um/px, PSF 1 px: w had come out
+    1.826-1.829 +- 0.005-0.008 (4-5 sigma) without a word."""
+    from xec_nlp.measure.image import fit_image
+    prof = truth(150.0, 1.8)
+    for seed in range(3):
+        img, _ = syn.render_side_view(prof, 20.0, 0.16, rng=seed, psf_px=1.0, glass=(0.8, 0.8))
+        fit = fit_image(img, 0.16, library, model=model)
+        assert abs(fit.w - 1.8) <= 3 * fit.w_std and abs(fit.k - 150) <= 3 * fit.k_std, \
+            (seed, fit.k, fit.k_std, fit.w, fit.w_std)
+        assert abs(fit.w - 1.8) < 0.02 and abs(fit.k / 150 - 1) < 0.1
+
+
+def _ome(path, frames, px, dt=None):
+    meta = {"axes": "TYX" if frames.ndim == 3 else "YX", "PhysicalSizeX": px,
+            "PhysicalSizeXUnit": "µm", "PhysicalSizeY": px, "PhysicalSizeYUnit": "µm"}
+    if dt:
+        meta.update(TimeIncrement=dt, TimeIncrementUnit="s")
+    tifffile.imwrite(path, frames, ome=True, metadata=meta)
+
+
+def _imagej(path, frames, px, dt=None):
+    meta = {"unit": "um", "axes": "TYX" if frames.ndim == 3 else "YX"}
+    if dt:
+        meta["finterval"] = dt
+    tifffile.imwrite(path, frames, imagej=True, resolution=(1 / px, 1 / px), metadata=meta)
+
+
+def test_microscope_metadata_give_the_pixel_size_and_the_times():
+    from xec_nlp.measure.microscope import open_recording
+    import tempfile
+    import os
+    with tempfile.TemporaryDirectory() as tmp:
+        data = np.zeros((3, 40, 50), np.uint16)
+        for writer, source in ((_imagej, "ImageJ"), (_ome, "OME-TIFF")):
+            path = os.path.join(tmp, f"{source}.tif")
+            writer(path, data, 0.25, dt=1.5)
+            rec = open_recording(path)
+            assert (rec.frames, rec.source) == (3, source)
+            assert rec.pixel_size_m == pytest.approx(0.25e-6)
+            assert rec.times_s == pytest.approx([0.0, 1.5, 3.0])
+        plain = os.path.join(tmp, "plain.tif")
+        tifffile.imwrite(plain, data[0], resolution=(72.0, 72.0))       # a camera's 72 dpi
+        assert open_recording(plain).pixel_size_m is None
+
+
+def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path):
+    from xec_nlp.cli import fit as cli_fit
+    lib_path = tmp_path / "lib.npz"
+    library.save(lib_path)
+    img, _ = syn.render_side_view(truth(2.0, 1.7), 10.0, 0.25, rng=2, bits=16)
+    _imagej(str(tmp_path / "ij.tif"), img, 0.25)
+    _ome(str(tmp_path / "ome.tif"), img, 0.25)
+    tifffile.imwrite(tmp_path / "bare.tif", img)
+    out = tmp_path / "out"
+    code = cli_fit.main([str(tmp_path / n) for n in ("ij.tif", "ome.tif", "bare.tif")]
+                        + ["--library", str(lib_path), "--out", str(out)])
+    rows = {r["file"].rsplit("/", 1)[-1]: r for r in csv.DictReader(open(out / "fits.csv"))}
+    assert code == 1                               # the bare TIFF states no pixel size
+    for name, source in (("ij.tif", "ImageJ"), ("ome.tif", "OME-TIFF")):
+        assert rows[name]["pixel_size_from"] == source and float(rows[name]["pixel_size"]) == 0.25
+        assert abs(float(rows[name]["R0"]) / 10.0 - 1) < 0.01
+    assert "states no pixel size" in rows["bare.tif"]["message"]
+    # an explicit --pixel-size wins, and the CSV says so
+    cli_fit.main([str(tmp_path / "ij.tif"), "--pixel-size", "0.5", "--library", str(lib_path),
+                  "--out", str(tmp_path / "given")])
+    row = next(csv.DictReader(open(tmp_path / "given" / "fits.csv")))
+    assert row["pixel_size_from"] == "given" and abs(float(row["R0"]) / 20.0 - 1) < 0.01
+
+
+def _stack(frames=20, spheres=1):
+    """A time-lapse: spheres of k = 2 (R0 8 um) and 1 (6 um) adhering, w from 1.4 to 1.8."""
+    out = []
+    for i, w in enumerate(np.linspace(1.4, 1.8, frames)):
+        field = [(truth(2.0, w), 8.0, 16.0), (truth(1.0, w), 6.0, 48.0)][:spheres]
+        out.append(syn.render_field(field, 0.2, (130, 160 if spheres == 1 else 320), rng=i,
+                                    bits=16)[0])
+    return np.array(out)
+
+
+def test_a_stack_gives_one_row_per_frame_and_sphere_in_order(library, tmp_path):
+    from xec_nlp.cli import fit as cli_fit
+    lib_path = tmp_path / "lib.npz"
+    library.save(lib_path)
+    _imagej(str(tmp_path / "lapse.tif"), _stack(), 0.2, dt=30.0)
+    out = tmp_path / "out"
+    assert cli_fit.main([str(tmp_path / "lapse.tif"), "--library", str(lib_path),
+                         "--out", str(out)]) == 0
+    rows = list(csv.DictReader(open(out / "fits.csv")))
+    assert [(int(r["frame"]), int(r["sphere"])) for r in rows] == [(f, 1) for f in range(20)]
+    assert [float(r["time_s"]) for r in rows] == [30.0 * f for f in range(20)]
+    for r, w in zip(rows, np.linspace(1.4, 1.8, 20)):
+        fit = type("Fit", (), {key: float(r[key]) for key in ("k", "k_std", "w", "w_std", "R0", "R0_std")})
+        assert within(fit, 2.0, w, 8.0), r
+    for name in ("lapse_fit.png", "lapse_series.png", "contact_sheet.png"):
+        assert (out / name).stat().st_size > 1000
+
+
+def test_a_stack_cut_off_mid_frame_resumes_from_the_frames_it_lacks(library, tmp_path):
+    from xec_nlp.measure.batch import fit_files
+    path = str(tmp_path / "lapse.tif")
+    _imagej(path, _stack(frames=4, spheres=2), 0.2, dt=2.0)
+    csv_path = str(tmp_path / "fits.csv")
+    fit_files([path], library, csv_path)
+    whole = open(csv_path).read().splitlines()
+    # a crash after the first sphere of frame 2, half-way through its second row
+    torn = "\n".join(whole[:6]) + "\n" + whole[6][: len(whole[6]) // 2]
+    open(csv_path, "w").write(torn)
+    results = fit_files([path], library, csv_path, resume=True)
+    assert [r["frame"] for r in results[0].rows] == [2, 2, 3, 3]
+    rows = list(csv.DictReader(open(csv_path)))
+    assert [(r["frame"], r["sphere"]) for r in rows] == \
+        [(str(f), str(s)) for f in range(4) for s in (1, 2)]
+    again = fit_files([path], library, csv_path, resume=True)     # opened, nothing left to fit
+    assert [r.rows for r in again] == [[]] and len(list(csv.DictReader(open(csv_path)))) == 8
