@@ -109,7 +109,8 @@ def test_outside_the_library_is_fitted_and_said(library, model):
     x, z = syn.sample_edge(truth(40.0, 1.9), 25.0, rng=5)
     fit = fit_profile(x, z, small, model=model)
     ref = fit_profile(x, z, library, model=model)
-    assert "outside the library range" in fit.message and ref.message == "ok"
+    assert "outside the library's edge" in fit.message and "library_edge" in fit.flags
+    assert ref.message == "ok" and not ref.flags
     assert abs(fit.k - ref.k) < 0.05 * ref.k_std and abs(fit.w - ref.w) < 0.05 * ref.w_std
 
 

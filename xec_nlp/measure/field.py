@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .segment import _skimage, contour_points, phases, quarter_turns, sphere_level
+from .segment import _skimage, contour_points, fill_holes, phases, quarter_turns, sphere_level
 
 #: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
 #: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
@@ -101,6 +101,9 @@ class Field:
         Dust pieces left out.
     shape : tuple
         Rows and columns of the turned frame (``g`` may be dropped to save memory).
+    first_phases : tuple or None
+        ``(quarter turns, segment.phases output)`` of the view before a half turn (the
+        segmentation a single-sphere fit of the same image reuses).
     """
 
     g: np.ndarray
@@ -115,6 +118,7 @@ class Field:
     specks: int = 0
     warnings: list = field(default_factory=list)
     shape: tuple = ()
+    first_phases: tuple | None = field(default=None, repr=False)
 
     def glass_row(self, col):
         slope, icpt = self.line
@@ -207,10 +211,11 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     """The glass line and the objects of a field of view (module docs); ``img`` is
     :func:`~xec_nlp.measure.segment.load_image`'s output."""
     ski = _skimage()
-    from scipy import ndimage
     turns = quarter_turns(img)
     view = np.rot90(img, turns) if turns else img
-    g, mask, inv, needle, air, dark = phases(view, inverted)
+    seen = phases(view, inverted)
+    g, mask, inv, needle, air, dark = seen
+    first = (turns, seen)
     depth = max(2, mask.shape[0] // 100)
     if mask[:depth].mean() > mask[-depth:].mean():        # the glass along the top
         turns = (turns + 2) % 4
@@ -222,10 +227,10 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     bottom[0] = 0
     if bottom.max() < 0.5 * depth * cols:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
-    glass = ndimage.binary_fill_holes(labels == np.argmax(bottom))
+    glass = fill_holes(labels == np.argmax(bottom))
     line = _line_through(np.arange(cols, dtype=float), _envelope(glass),
                          math.radians(max_tilt_deg), np.random.default_rng(rng))
-    filled = ndimage.binary_fill_holes(mask)
+    filled = fill_holes(mask)
     rr = np.arange(rows)[:, None]
     above = filled & (rr < (line[0] * np.arange(cols) + line[1])[None, :] - 2.0)
     objects, specks = _objects(above, line, glass)
@@ -236,7 +241,8 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
                                            for o in objects], cols)
     outline = _without_specks(outline, line, specks)
     fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
-                level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape)
+                level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape,
+                first_phases=first)
     if needle:
         fld.warnings.append("a needle or pipette reaching down from the top border was cut off")
     if specks:

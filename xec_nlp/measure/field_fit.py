@@ -130,7 +130,8 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         fld, why = None, str(err)
     single = fld is not None and len(fld.objects) == 1 and fld.objects[0].refusal is None
     if fld is None or single:
-        emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=None)
+        known = fld.first_phases if fld is not None else None
+        emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=None, _phases=known)
         if fld is not None:
             emap.warnings.extend(w for w in fld.objects[0].warnings if w not in emap.warnings)
         fit = fit_edge_map(emap, library, warm_start=_nearest(warm_start, None), **options)
@@ -139,6 +140,7 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         return FieldFit([SphereResult(1, x, y, fit)], pixel_size, None, notes)
     if not fld.objects:
         raise ValueError("no object stands on the glass of this view")
+    fld.first_phases = None                  # (its arrays: not kept with the result)
     out = FieldFit([], pixel_size, fld, list(fld.warnings))
     rows = fld.g.shape[0]
     a, b = fld.line

@@ -40,7 +40,7 @@ from .uncertainty import covariance, k_upper_bound
 #: more than this share of points dropped as outliers is said, and other starts are tried
 DROP_LIMIT = 0.03
 #: residuals more than this many times the clean noise are a misfit (said, and widened by)
-MISFIT_LIMIT = 2.0
+MISFIT_LIMIT = 1.5
 #: below this k the shape is a liquid's within any edge's noise: k is a bound
 K_LIQUID = 1e-2
 
@@ -64,7 +64,7 @@ class ProfileFit:
     R0_std: float
     cov: np.ndarray                 # of (log k, w, log R0, axis, z0, tilt)
     residual_rms: float             # length-weighted rms distance [input unit]
-    noise: float                    # scatter of the glass points [input unit]
+    noise: float                    # the edge's noise where it is clean (cap top, glass) [input unit]
     n_points: int
     n_dropped: int                  # points dropped as farther than 6 sigma from the model
     library_k: float
@@ -96,6 +96,8 @@ class ProfileFit:
     sphere: int = 1
     #: time of the frame [s] from the stack's start, where its file states it
     time_s: float = math.nan
+    #: change of ``(log k, w, log R0)`` from the fit it was warm-started from (None if cold)
+    step: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def model_profile(self) -> np.ndarray:
@@ -162,6 +164,8 @@ def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _
     sol = model.solve(k0, w0, b=b_over_k * k0, warm_start=last, raise_on_failure=False)
     d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
     keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
+    if last is not None:                # a warm start is close: its own 6 sigma at once
+        keep &= d <= 6.0 * max(1.4826 * float(np.median(d)), edge.clean_noise)
     total = 0
     for _ in range(4):
         if keep.sum() < 10:
@@ -173,9 +177,10 @@ def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _
         d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
         sigma = 1.4826 * float(np.median(d[keep]))     # median |d| = 0.6745 sigma
         near = d <= 6.0 * max(sigma, 1e-12)
-        if np.array_equal(near, keep):
-            break
+        changed = int(np.sum(near != keep))
         keep = near
+        if changed <= 0.002 * len(keep):       # a point or two at the 6 sigma line: settled
+            break
     return _Attempt(theta, keep, sol, total, d, start)
 
 
@@ -195,6 +200,16 @@ def _on_library_edge(library, k, w, theta, start):
     unmoved = abs(theta[0] - math.log(start[0])) < 1e-6 and abs(theta[1] - start[1]) < 1e-6
     return (not library.contains(k, w) or k >= 0.99 * ks.max() or k <= 1.01 * ks.min()
             or w <= 1.01 * ws.min() or unmoved)
+
+
+def _predicted(previous):
+    """The start after ``previous`` (a stack's last frame): its ``(k, w, R0)``, moved on
+    by the change it made from its own warm start (a secant step, as in continuation;
+    a time-lapse changes smoothly from frame to frame)."""
+    log_k, w, log_R0 = math.log(previous.k), previous.w, math.log(previous.R0)
+    if previous.step is not None:
+        log_k, w, log_R0 = np.array([log_k, w, log_R0]) + previous.step
+    return math.exp(log_k), float(min(max(w, W_RANGE[0]), W_RANGE[1])), math.exp(log_R0)
 
 
 def _misfit(distances, weights, noise):
@@ -221,7 +236,7 @@ def _troubles(attempt, weights, noise, library):
 
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
                 z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None,
-                edge_position=0.0, warm_start=None) -> ProfileFit:
+                edge_position=0.0, warm_start=None, noise_floor=0.0) -> ProfileFit:
     """Fit ``(k, w, R0)`` of the XEC model to one sphere's side-view edge.
 
     Parameters
@@ -245,7 +260,11 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         its effect on the parameters joins their covariance (module docs; 0: none).
     warm_start : ProfileFit, optional
         A fit of the same sphere (the previous frame of a stack): start from its
-        ``(k, w, R0)`` instead of the library's nodes.
+        ``(k, w, R0)``; the library's nodes only when that fit goes wrong.
+    noise_floor : float
+        The smallest noise the edge is taken to have (input unit): an outline traced
+        to sub-pixel precision is not known better than a fraction of a pixel, and the
+        misfit is measured against at least this.
     """
     length_unit = positive("length_unit", length_unit, "metres per input unit, e.g. 1e-6 for um")
     if gamma is not None:
@@ -265,17 +284,21 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     model = model or XECModel(n=library.n)
     pts, weights = edge.points, edge.weights
     sq_w = np.sqrt(weights / weights.mean())
-    noise = edge.clean_noise
+    noise = max(edge.clean_noise, float(noise_floor))
     b_over_k = library.b_over_k
     if warm_start is not None:
-        starts = [(warm_start.k, warm_start.w, warm_start.R0)] + library_starts(edge, library, sq_w, 2)
+        first = _predicted(warm_start)
+        best = _fit_from(model, b_over_k, edge, pts, sq_w, first, max_iter, warm_start.solution)
+        others = 2
     else:
         starts = library_starts(edge, library, sq_w)
+        best = _fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter)
+        others = None
     cap = max(6.0 * noise, 0.01 * edge.R0_guess)
-    best = _fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter,
-                     warm_start.solution if warm_start is not None else None)
     tried = 1
     if _troubles(best, weights, noise, library):
+        if others is not None:             # a warm start that went wrong: the library's best
+            starts = [None] + library_starts(edge, library, sq_w, others)
         for start in starts[1:]:
             other = _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter)
             tried += 1
@@ -331,10 +354,13 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         if "k_bound" in flags:
             physical.update(K_Pa=math.nan, K_Pa_std=math.nan, K_Pa_upper_95=k_upper * gamma / R0_m)
     k_std = math.nan if "k_bound" in flags else k * std[0]
+    step = None
+    if warm_start is not None and best.start is not None and best is not None and tried == 1:
+        step = theta[:3] - np.array([math.log(warm_start.k), warm_start.w, math.log(warm_start.R0)])
     return ProfileFit(k=k, w=w, R0=R0, k_std=k_std, w_std=float(std[1]), R0_std=R0 * std[2],
                       cov=cov, residual_rms=rms, noise=noise, n_points=int(keep.sum()),
                       n_dropped=int((~keep).sum()), library_k=best.start[0], library_w=best.start[1],
                       success=bool(sol.success), message="; ".join(notes) or "ok",
                       iterations=best.iterations, solution=sol, edge=edge, theta=theta,
                       warnings=warnings, physical=physical, dropped_fraction=dropped,
-                      misfit=misfit, k_upper_95=k_upper, flags=flags)
+                      misfit=misfit, k_upper_95=k_upper, flags=flags, step=step)

@@ -91,7 +91,8 @@ class EdgeMap:
 
 
 
-def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_tilt_deg=8.0) -> EdgeMap:
+def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_tilt_deg=8.0,
+                     _phases=None) -> EdgeMap:
     """Edge map of a side view; see the module docs.
 
     Parameters
@@ -108,14 +109,17 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
 
     A glass along the left or right border is turned to the bottom first
     (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
+    ``_phases``: ``(turns, phases)`` of this image computed already (by
+    :func:`~xec_nlp.measure.field.read_field`), not to segment it twice.
     """
     _positive_length("pixel_size", pixel_size)
     pixel_size = float(pixel_size)
     img = load_image(image)
-    turns = quarter_turns(img)
+    turns = quarter_turns(img) if _phases is None else _phases[0]
     img = np.rot90(img, turns) if turns else img
     warnings = image_warnings(img)
-    g, obj, level, inv, needle, air_level, dark_level = segment(img, inverted)
+    g, obj, level, inv, needle, air_level, dark_level = segment(
+        img, inverted, None if _phases is None else _phases[1])
     if air_level - dark_level < 0.15 * air_level:
         warnings.append("low contrast between object and air")
     if turns:
@@ -205,6 +209,11 @@ SMALL_ON_GREY_GLASS_PX = 60.0
 #: diffraction fringe or a glass of another grey moves the true edge from it by a
 #: fraction of a pixel; its effect on the parameters joins their covariance
 EDGE_POSITION_PX = 0.35
+#: the least noise an image's outline is taken to have [px] (the misfit's yardstick): a
+#: sub-pixel contour of a blurred, quantised edge is not placed better than this (on
+#: clean rendered views the glass's and the cap's scatter came out at 0.01-0.03 px, and
+#: the model's own discretisation then read as a misfit of 2-3)
+NOISE_FLOOR_PX = 0.05
 #: pixel sizes [m] an image fit accepts (a microscope's 0.1-0.3 um, a macro lens's
 #: 10 um): a size given in metres with the default unit um is 1e-13 m a pixel, and
 #: the fit then runs at a scale its pixel-based thresholds do not hold at (a steel
@@ -286,7 +295,8 @@ def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, m
     gone = near_contacts(full, radius)
     fit = fit_profile(None, None, library, gamma=gamma, length_unit=length_unit, model=model,
                       edge=subset(full, ~gone), warm_start=warm_start,
-                      edge_position=EDGE_POSITION_PX * pixel_size)
+                      edge_position=EDGE_POSITION_PX * pixel_size,
+                      noise_floor=NOISE_FLOOR_PX * pixel_size)
     _check_left_out(fit, full, gone, pixel_size)
     if grey and full.R0_guess < SMALL_ON_GREY_GLASS_PX * pixel_size:
         fit.warnings.append(

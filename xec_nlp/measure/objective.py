@@ -102,6 +102,9 @@ class Objective:
 
 
 MAX_STEP = np.array([1.0, 0.2])   # largest LM step in log k and log R0
+#: a step smaller than this fraction of every free parameter's least-squares sigma ends
+#: the minimisation (the last steps of a converged fit only chase the solves' noise)
+STEP_TOL = 0.02
 STEPS = np.array([1e-3, 1e-4, 1e-5, 1e-5, 1e-5, 1e-5])   # FD steps (lengths relative to R0)
 
 
@@ -137,7 +140,9 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
         J = jacobian(obj, theta, r, free)
         Jf = J[:, free]
         g, A = Jf.T @ r, Jf.T @ Jf
-        improved = False
+        # the parameters' plain least-squares sigmas, the yardstick of a step too small to matter
+        sigma = np.sqrt(np.abs(np.diag(np.linalg.pinv(A))) * (r @ r) / max(len(r) - free.sum(), 1))
+        improved, small = False, False
         for _ in range(10):
             delta = np.zeros(len(theta))
             delta[free] = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-300), g)
@@ -147,10 +152,11 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
             r_new, sol_new, *_ = obj(trial)
             if sol_new.success and r_new @ r_new < r @ r:
                 gain = (r @ r - r_new @ r_new) / max(r @ r, 1e-300)
+                small = bool(np.all(np.abs((trial - theta)[free]) <= STEP_TOL * sigma))
                 theta, r, sol, improved = trial, r_new, sol_new, True
                 lam = max(lam / 4, 1e-9)
                 break
             lam *= 6
-        if not improved or gain < 1e-10:
+        if not improved or gain < 1e-8 or small:
             break
     return theta, r, sol, J, it

@@ -8,44 +8,67 @@ its apex on the measured apex and its volume that of the measured cap
 strays and a clipped top do not vote (a cap relative to each node's own R0 favoured
 the smallest nodes, and a clipped apex then started a fit in the library's corner).
 :func:`library_starts` returns the best few nodes at their best scale; the fit tries
-the next ones when the first ends badly (:mod:`~xec_nlp.measure.fit`).
+the next ones when the first ends badly (:mod:`~xec_nlp.measure.fit`).  All nodes are
+scored at once, on their profiles resampled to :data:`NODE_POINTS` points.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .objective import curve_distance, extended, to_model_frame
+from .objective import SUBSTRATE_REACH, to_model_frame
 
 #: distances are capped at this fraction of the edge's R0 in the score
 CAP = 0.05
+#: points of each node's profile in the score, and edge points scored
+NODE_POINTS = 48
+EDGE_POINTS = 200
+BLOCK = 16
 
 
-def library_starts(edge, library, sq_w, count=3, max_points=400) -> list:
+def _distances(points, curves):
+    """Distance of each point to each curve: ``points`` ``(C, N, 2)``, ``curves``
+    ``(C, M, 2)`` -> ``(C, N)`` (batched matrix products, as
+    :func:`~xec_nlp.measure.objective.project`: no ``(C, N, M, 2)`` temporaries)."""
+    a, ab = curves[:, :-1], np.diff(curves, axis=1)                    # (C, M-1, 2)
+    ab2 = np.maximum(np.sum(ab * ab, axis=2), 1e-300)[:, None, :]       # (C, 1, M-1)
+    dot = points @ ab.transpose(0, 2, 1) - np.sum(a * ab, axis=2)[:, None, :]
+    pa2 = (np.sum(points**2, axis=2)[:, :, None] - 2.0 * points @ a.transpose(0, 2, 1)
+           + np.sum(a * a, axis=2)[:, None, :])
+    t = np.clip(dot / ab2, 0.0, 1.0)
+    d2 = pa2 - 2.0 * t * dot + t * t * ab2
+    return np.sqrt(np.maximum(d2.min(axis=2), 0.0))
+
+
+def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list:
     """The ``count`` best ``(k, w, R0)`` starts, best first, from distinct nodes
     that are not grid neighbours of a better one."""
     pts, ww = edge.points, sq_w
     if len(pts) > max_points:
         idx = np.linspace(0, len(pts) - 1, max_points).astype(int)
         pts, ww = pts[idx], ww[idx]
-    theta = np.array([0.0, 0.0, 0.0, edge.axis, 0.0, 0.0])
-    local = to_model_frame(pts, theta)
+    local = to_model_frame(pts, np.array([0.0, 0.0, 0.0, edge.axis, 0.0, 0.0]))
     folded = np.column_stack([np.abs(local[:, 0]), local[:, 1]])
+    nodes = [(iw, ik) for iw in range(len(library.ws)) for ik in range(len(library.ks))
+             if library.success[iw, ik]]
+    if not nodes:
+        raise ValueError("the profile library has no solved node to start from")
+    curves = library.curves(NODE_POINTS)
+    prof = np.array([curves[iw, ik] for iw, ik in nodes])              # (C, m, 2)
+    glass = prof[:, :1] + np.array([SUBSTRATE_REACH, 0.0])
+    prof = np.concatenate([glass, prof], axis=1)
     cap = CAP * edge.R0_guess
     scored = []
-    for iw in range(len(library.ws)):
-        for ik in range(len(library.ks)):
-            if not library.success[iw, ik]:
-                continue
-            prof = library.profiles[iw, ik]
-            step = max(len(prof) // 60, 1)
-            prof = extended(np.vstack([prof[::step], prof[-1:]]))
-            for R0 in {edge.apex / max(float(prof[-1, 1]), 1e-9), edge.R0_guess}:
-                d = np.minimum(curve_distance(folded / R0, prof) * R0, cap)
-                scored.append((float(np.sum((ww * d) ** 2)), iw, ik, R0))
+    for R0 in (edge.apex / np.maximum(prof[:, -1, 1], 1e-9), np.full(len(nodes), edge.R0_guess)):
+        for c0 in range(0, len(nodes), BLOCK):           # blocks of nodes: cache-sized arrays
+            c = slice(c0, c0 + BLOCK)
+            d = np.minimum(_distances(folded[None] / R0[c, None, None], prof[c]) * R0[c, None], cap)
+            cost = np.sum((ww[None] * d) ** 2, axis=1)
+            scored.extend(zip(cost, range(c0, c0 + len(cost)), R0[c]))
     scored.sort()
     out, taken = [], []
-    for cost, iw, ik, R0 in scored:
+    for cost, c, R0 in scored:
+        iw, ik = nodes[c]
         if any(abs(iw - a) <= 1 and abs(ik - b) <= 1 for a, b in taken):
             continue
         taken.append((iw, ik))

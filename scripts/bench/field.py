@@ -1,0 +1,138 @@
+"""Benchmark of fields of view and stacks (issue 19): a field of five spheres at
+1600 x 1200 px against a single-sphere view of the same size, a stack frame
+warm-started from the last against a cold one, and a batch of five-sphere images on
+1 and on 2 worker processes, same run.  Ratios are the measure (machines differ).
+
+    python -m scripts.bench.field [--repeat 2] [--frames 6] [--images 20] [--md PAGE]
+
+Runs on older releases too (``scripts/bench_against.py REV scripts.bench.field``):
+where ``fit_field`` is missing, the single view is timed with ``fit_image`` and the
+rest is skipped.
+"""
+import argparse
+import concurrent.futures
+import os
+import statistics
+import tempfile
+import time
+import warnings
+
+import numpy as np
+
+import xec_nlp
+from xec_nlp.measure import library as lib_mod, synthetic as syn
+
+from .._shared import add_markdown_option, markdown_output
+
+PX = 0.2          # um per pixel
+SHAPE = (1200, 1600)
+
+
+def _field(bk, radii=(12.0, 18.0, 15.0, 20.0, 13.0), w=1.8, gap=0.5, rng=0):
+    """Five spheres of one material (k = 0.12 R0 [um]) across the frame."""
+    spheres, x = [], 0.0
+    for R0 in radii:
+        k = 0.12 * R0
+        prof = xec_nlp.solve_xec(k, w, b=bk * k, n=300).profile
+        half = float(prof[:, 0].max()) * R0
+        x = (x + gap * R0 + half) if spheres else 40 * PX + half
+        spheres.append((prof, R0, x))
+        x += half
+    return syn.render_field(spheres, PX, SHAPE, rng=rng, glass_row=0.75, dust=5, tilt_deg=1.0)[0]
+
+
+def _single(bk, rng=0):
+    prof = xec_nlp.solve_xec(3.0, 1.8, b=bk * 3.0, n=300).profile
+    return syn.render_field([(prof, 30.0, SHAPE[1] * PX / 2)], PX, SHAPE, rng=rng,
+                            glass_row=0.75, tilt_deg=1.0)[0]
+
+
+def _median_time(func, repeat):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = func()
+        times.append(time.perf_counter() - t)
+    return out, statistics.median(times)
+
+
+def main(argv=None):
+    ap = add_markdown_option(argparse.ArgumentParser())
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--frames", type=int, default=6, help="frames of the stack")
+    ap.add_argument("--images", type=int, default=20, help="five-sphere images in the batch")
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    with markdown_output(args.md, "scripts.bench.field"):
+        run(args)
+
+
+def run(args):
+    from xec_nlp.measure.image import fit_image
+    try:
+        from xec_nlp.measure.field_fit import fit_field
+    except ImportError:
+        fit_field = None
+    library = lib_mod.default_library(verbose=False)
+    model = xec_nlp.XECModel(n=library.n)
+    bk = library.b_over_k
+    single, field = _single(bk), _field(bk)
+    fit_image(single, PX, library, model=model)          # the model built and warm, as in a batch
+    print(f"{SHAPE[1]} x {SHAPE[0]} px at {PX} um/px; median of {args.repeat}\n")
+    print("| view | call | spheres fitted | time [s] | ratio to the single view |")
+    print("|---|---|---|---|---|")
+    _, t_image = _median_time(lambda: fit_image(single, PX, library, model=model), args.repeat)
+    print(f"| one sphere (k = 3, R0 = 30 um) | fit_image | 1 | {t_image:.2f} | 1 |")
+    if fit_field is None:
+        print("\n(fit_field is not in this release: the rest is skipped)")
+        return
+    out, t_one = _median_time(lambda: fit_field(single, PX, library, model=model), args.repeat)
+    print(f"| one sphere | fit_field | {len(out.fits)} | {t_one:.2f} | {t_one / t_image:.2f} |")
+    out, t_five = _median_time(lambda: fit_field(field, PX, library, model=model), args.repeat)
+    print(f"| five spheres (k 1.4-2.4, R0 12-20 um) | fit_field | {len(out.fits)} | {t_five:.2f} | "
+          f"{t_five / t_image:.2f} |")
+
+    frames = []
+    for i, w in enumerate(np.linspace(1.5, 1.8, args.frames)):
+        prof = xec_nlp.solve_xec(3.0, w, b=bk * 3.0, n=300).profile
+        frames.append(syn.render_field([(prof, 25.0, 60.0)], PX, (400, 600), rng=i)[0])
+    cold, warm, previous = [], [], None
+    for img in frames:
+        t = time.perf_counter()
+        fit_field(img, PX, library, model=model)
+        cold.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        previous = fit_field(img, PX, library, model=model, warm_start=previous)
+        warm.append(time.perf_counter() - t)
+    c, wm = statistics.median(cold[1:]), statistics.median(warm[1:])
+    print(f"\n| stack of {args.frames} frames (600 x 400 px, one sphere, w 1.5 to 1.8) | "
+          "median per frame [s] | ratio |")
+    print("|---|---|---|")
+    print(f"| cold (library start) | {c:.2f} | 1 |")
+    print(f"| warm-started from the last frame | {wm:.2f} | {wm / c:.2f} |")
+
+    from skimage import io
+    from xec_nlp.measure.batch import fit_files
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = []
+        for i in range(args.images):
+            paths.append(os.path.join(tmp, f"field{i:03d}.png"))
+            io.imsave(paths[-1], _field(bk, rng=i + 1))
+        print(f"\n| batch of {args.images} five-sphere images | workers | wall [s] | per image [s] | "
+              "spheres fitted |")
+        print("|---|---|---|---|---|")
+        for workers in (1, 2):
+            csv_path = os.path.join(tmp, f"fits{workers}.csv")
+            t = time.perf_counter()
+            if workers == 1:
+                res = fit_files(paths, library, csv_path, pixel_size=PX)
+            else:
+                with concurrent.futures.ProcessPoolExecutor(workers) as pool:
+                    res = fit_files(paths, library, csv_path, executor=pool, pixel_size=PX)
+            wall = time.perf_counter() - t
+            print(f"| | {workers} | {wall:.1f} | {wall / len(paths):.2f} | "
+                  f"{sum(len(r.fits) for r in res)} of {5 * len(paths)} |")
+
+
+if __name__ == "__main__":
+    main()
