@@ -160,40 +160,16 @@ def test_a_view_turned_by_90_degrees(library, model):
         assert any("turned by 90 degrees" in w for w in fit.warnings)
 
 
-def cap(theta_deg, m=400):
-    """A liquid's spherical cap of volume 4 pi / 3 with contact angle theta (exact)."""
-    th = math.radians(theta_deg)
-    R = (4 / (2 - 3 * math.cos(th) + math.cos(th) ** 3)) ** (1 / 3)
-    t = np.linspace(th, 0, m)
-    return np.column_stack([R * np.sin(t), R * (np.cos(t) - math.cos(th))])
-
-
 @pytest.mark.parametrize("angle", [30, 70, 110, 150])
 def test_liquid_drops_fit_their_young_angle_and_k_is_a_bound(angle, library, model):
     from xec_nlp.measure.image import fit_image
-    img, _ = syn.render_side_view(cap(angle), 20.0, 0.2, rng=angle, psf_px=1.5)
+    img, _ = syn.render_side_view(syn.liquid_cap(angle), 20.0, 0.2, rng=angle, psf_px=1.5)
     fit = fit_image(img, 0.2, library, model=model)
     assert abs(math.degrees(math.acos(fit.w - 1)) - angle) < 1.0, fit.w
     assert "k_bound" in fit.flags and math.isnan(fit.k_std)
     assert math.isfinite(fit.k_upper_95) and fit.k_upper_95 > fit.k
     assert fit.row()["k_upper_95"] == fit.k_upper_95
     assert any(f"k < {fit.k_upper_95:.3g} at 95 %" in w for w in fit.warnings)
-
-
-def offset_profile(profile, d):
-    """The profile moved out along its normal by ``d`` [R0] (an edge traced 1 px out)."""
-    t = np.gradient(profile, axis=0)
-    t /= np.linalg.norm(t, axis=1)[:, None]
-    p = profile + d * np.column_stack([t[:, 1], -t[:, 0]])
-    p[:, 1] = np.maximum(p[:, 1], 0.0)
-    return p
-
-
-def stretched(img, factor):
-    from skimage.transform import resize
-    rows, cols = img.shape
-    out = resize(img.astype(float), (rows, int(round(cols * factor))), order=1, preserve_range=True)
-    return out.astype(img.dtype)
 
 
 MISFITS = {
@@ -203,16 +179,16 @@ MISFITS = {
     "another elastic law (Sneddon), k = 30": (
         lambda: syn.render_side_view(truth(30.0, 1.8, elastic="sneddon"), 25.0, 0.2, rng=1)[0], 30.0, 1.8, 25.0, 0.2),
     "the edge 1 px out, k = 3": (
-        lambda: syn.render_side_view(offset_profile(truth(3.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
+        lambda: syn.render_side_view(syn.offset_profile(truth(3.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
         3.0, 1.8, 25.0, 0.2),
     "the edge 1 px out, k = 30": (
-        lambda: syn.render_side_view(offset_profile(truth(30.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
+        lambda: syn.render_side_view(syn.offset_profile(truth(30.0, 1.8), 0.2 / 25), 25.0, 0.2, rng=1)[0],
         30.0, 1.8, 25.0, 0.2),
     "1 % pixel-aspect stretch": (
-        lambda: stretched(syn.render_side_view(truth(3.0, 1.8), 25.0, 0.2, rng=1)[0], 1.01),
+        lambda: syn.stretched(syn.render_side_view(truth(3.0, 1.8), 25.0, 0.2, rng=1)[0], 1.01),
         3.0, 1.8, 25.0, 0.2),
     "a 120-degree drop": (
-        lambda: syn.render_side_view(cap(120), 20.0, 0.2, rng=1)[0], None, 0.5, 20.0, 0.2),
+        lambda: syn.render_side_view(syn.liquid_cap(120), 20.0, 0.2, rng=1)[0], None, 0.5, 20.0, 0.2),
 }
 
 

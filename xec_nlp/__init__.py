@@ -29,8 +29,8 @@ from ._version import __version__
 from .analyse.bands import energy_band
 from .analyse.continuation import Sweep, continuation, grid as continuation_grid
 from .analyse.landscape import DegenerateActiveSetError, reduced_hessian, sensitivity
-from .measure import (build_library, edges_from_image, fit_image, fit_population, fit_profile,
-                      level_edge)
+from .measure import (build_library, edges_from_image, fit_field, fit_image, fit_population,
+                      fit_profile, level_edge)
 from .model.params import Params, Units, b_over_k_from_poisson
 from .model.solution import Solution, SolverError
 from .solve.api import solve_tea, solve_xec
@@ -45,7 +45,7 @@ __all__ = [
     "Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
     "TEAModel", "XECModel", "solve_tea", "solve_xec", "continuation", "continuation_grid", "Sweep",
     "reduced_hessian", "sensitivity", "DegenerateActiveSetError", "energy_band",
-    "build_library", "fit_profile", "fit_image", "edges_from_image", "fit_population",
+    "build_library", "fit_profile", "fit_image", "fit_field", "edges_from_image", "fit_population",
     "level_edge", "ProfileStore", "load_profiles", "MeniscusModel", "GelLiftOffError",
     "__version__",
 ]

@@ -284,3 +284,31 @@ def render_field(spheres, pixel_size=0.2, shape=(600, 1600), *, glass_row=0.8, p
         truth.append({"axis_px": to_px(x, 0.0), "R0": R0, "whole": cut is None, "cut": cut,
                       "contact_px": [to_px(x + s * float(profile[0, 0]) * R0, 0.0) for s in (-1, 1)]})
     return out, truth
+
+
+def liquid_cap(theta_deg, points=400):
+    """A liquid's spherical cap of volume ``4 pi / 3`` with contact angle ``theta_deg``
+    (exact), as ``(rho, z)`` from the contact line to the apex [R0]."""
+    th = math.radians(theta_deg)
+    R = (4 / (2 - 3 * math.cos(th) + math.cos(th) ** 3)) ** (1 / 3)
+    t = np.linspace(th, 0, points)
+    return np.column_stack([R * np.sin(t), R * (np.cos(t) - math.cos(th))])
+
+
+def offset_profile(profile, distance):
+    """``profile`` moved out along its normal by ``distance`` [R0] (an outline traced
+    that far out), kept above the glass."""
+    t = np.gradient(profile, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    out = profile + distance * np.column_stack([t[:, 1], -t[:, 0]])
+    out[:, 1] = np.maximum(out[:, 1], 0.0)
+    return out
+
+
+def stretched(image, factor):
+    """``image`` stretched along its columns by ``factor`` (a pixel-aspect error)."""
+    from skimage.transform import resize
+    rows, cols = image.shape
+    out = resize(image.astype(float), (rows, int(round(cols * factor))), order=1,
+                 preserve_range=True)
+    return out.astype(image.dtype)
