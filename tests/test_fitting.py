@@ -102,7 +102,8 @@ def test_far_outside_the_library_says_so(library, model):
     sol = model.solve(0.02, 1.3, b=library.b_over_k * 0.02)
     x, z = syn.synthetic_edge(sol.profile, noise=0.002, rng=3)
     fit = fitting_fit.fit_profile(x, z, library, model=model)
-    assert "outside the library range" in fit.message and "nearest library node" in fit.message
+    assert "outside the library's edge" in fit.message and "library start" in fit.message
+    assert "library_edge" in fit.flags
     assert abs(fit.k / 0.02 - 1) < 0.10 and abs(fit.w - 1.3) < 0.02   # not bounded by the library
 
 
@@ -124,7 +125,7 @@ def test_xec_fit_command(library, model, tmp_path, capsys):
     assert fit_main(paths + ["--library", str(lib_path), "--out", str(out), "--population",
                              "--K", "2000"]) == 0
     text = capsys.readouterr().out
-    assert "drop0.csv" in text and "| file | k | w |" in text and "gamma =" in text
+    assert "drop0.csv" in text and "| file | frame | sphere | k | w |" in text and "gamma =" in text
     assert (out / "drop0_fit.png").stat().st_size > 0 and (out / "population.png").exists()
     with open(out / "fits.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))

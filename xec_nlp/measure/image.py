@@ -255,6 +255,32 @@ def _check_left_out(fit, edge, gone, pixel_size):
             "model lacks; w and k are doubtful (contact_mask_px=0 fits those points too)")
 
 
+#: the fitted model's contact angle and the edge's own (circle fits at the same scale)
+#: may differ by this much [deg] before the fit says so
+ANGLE_DISAGREEMENT_DEG = 10.0
+
+
+def _check_angles(fit, emap):
+    """Warn (flag ``angle``) when the fitted model meets the glass at another angle than
+    the edge does: both measured by :func:`~xec_nlp.measure.contact.side_angle` (a circle
+    within a quarter of the base width of each contact), the model's on its own curve.
+    A fit that reads the contact region wrong (a reflection taken for the sphere, a
+    misplaced glass line) makes a shape whose angle the edge contradicts."""
+    import dataclasses
+    curve = fit.model_curve()
+    edge = fit.edge
+    model = dataclasses.replace(edge, points=curve, weights=np.ones(len(curve)),
+                                on_substrate=curve[:, 1] < 0.5 * emap.pixel_size)
+    for side, (sign, seen) in enumerate(zip((-1, 1), emap.contact_angles)):
+        made = side_angle(model, sign, 1.5 * emap.pixel_size)[1]
+        if math.isfinite(made) and math.isfinite(seen) and abs(made - seen) > ANGLE_DISAGREEMENT_DEG:
+            fit.flags.append("angle")
+            fit.warnings.append(
+                f"the model meets the glass at {made:.0f} deg on the {('left', 'right')[side]}, the "
+                f"edge at {seen:.0f} deg: the contact region or the glass line is misread")
+            return
+
+
 def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, inverted=None,
               z_down=None, model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True):
     """Fit ``(k, w, R0)`` to a side view: :func:`edges_from_image`, then
@@ -298,6 +324,7 @@ def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, m
                       edge_position=EDGE_POSITION_PX * pixel_size,
                       noise_floor=NOISE_FLOOR_PX * pixel_size)
     _check_left_out(fit, full, gone, pixel_size)
+    _check_angles(fit, emap)
     if grey and full.R0_guess < SMALL_ON_GREY_GLASS_PX * pixel_size:
         fit.warnings.append(
             f"a sphere of {full.R0_guess / pixel_size:.0f} px radius on a glass lighter than the "

@@ -4,7 +4,9 @@ Room: *measurement* (population).  A shape fixes only ``k = K R0 / gamma``
 and ``w = W / gamma``: with the rigidity ``K`` known (bulk rheology), each
 sphere gives ``gamma_i = K_i R0_i / k_i`` and ``W_i = w_i gamma``.  The
 population values are inverse-variance weighted means of ``log gamma_i``
-(variance from each fit's ``cov`` of ``(log k, log R0)``) and of ``w_i``;
+(variance from each fit's ``cov`` of ``(log k, log R0)``, which a misfit widens, so
+a sphere the model fits badly weighs less; a sphere whose k is only a bound gives
+no gamma) and of ``w_i``;
 their errors are the weighted standard errors, inflated by the Birge ratio
 ``sqrt(chi2 / (n - 1))`` when the spheres scatter more than their error bars
 say (a material is never perfectly uniform).  Nothing here solves the model.
@@ -90,7 +92,12 @@ def fit_population(fits, K, *, length_unit=1e-6) -> PopulationFit:
     R0 = np.array([f.R0 for f in fits]) * length_unit
     var_log_gamma = np.array([f.cov[0, 0] + f.cov[2, 2] - 2 * f.cov[0, 2] for f in fits])
     log_gamma = np.log(K * R0 / k)
-    lg, lg_err, birge = _weighted(log_gamma, np.sqrt(np.maximum(var_log_gamma, 1e-12)))
+    measured = np.array(["k_bound" not in getattr(f, "flags", ()) for f in fits])
+    if not measured.any():
+        raise ValueError("no fit measures k (every one is a liquid's shape, k reported as a "
+                         "bound): gamma cannot be had from K")
+    lg, lg_err, birge = _weighted(log_gamma[measured],
+                                  np.sqrt(np.maximum(var_log_gamma[measured], 1e-12)))
     gamma = math.exp(lg)
     w_i = np.array([f.w for f in fits])
     w_sd = np.array([max(f.w_std, 1e-6) for f in fits])
