@@ -76,6 +76,6 @@ def test_readme_stays_short_and_gives_the_two_commands():
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 250
     assert 'pip install ".[plot]" && xec-sweep --out sweep_out' in text
-    assert "python -m pytest -q tests" in text
+    assert "python -m pytest -q -n 2 --dist loadfile tests" in text
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "python -m pytest -q tests" in ci
+    assert "python -m pytest -q -n 2 --dist loadfile tests" in ci

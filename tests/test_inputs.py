@@ -102,13 +102,21 @@ def test_a_fit_does_not_depend_on_the_length_unit(small_library, sphere_edge):
     k's sigma came out 1e-20."""
     _, (x, z) = sphere_edge
     model = xec_nlp.XECModel(n=60)
-    fits = [xec_nlp.fit_profile(x * f, z * f, small_library, model=model) for f in (1.0, 1e-9, 1e6)]
-    for fit, f in zip(fits[1:], (1e-9, 1e6)):
+    factors = (1e-9, 1e6, 1e80)   # the cap circle had lost its digits from 1e20 on
+    fits = [xec_nlp.fit_profile(x * f, z * f, small_library, model=model) for f in (1.0,) + factors]
+    for fit, f in zip(fits[1:], factors):
         assert fit.k == pytest.approx(fits[0].k, rel=1e-4)       # 1e-3 of its sigma
         assert fit.k_std == pytest.approx(fits[0].k_std, rel=1e-3)
         assert fit.w_std == pytest.approx(fits[0].w_std, rel=1e-3)
         assert fit.R0 == pytest.approx(fits[0].R0 * f, rel=1e-5)
         assert fit.R0_std == pytest.approx(fits[0].R0_std * f, rel=1e-3)
+
+
+@pytest.mark.parametrize("factor", [1e-150, 1e120])
+def test_coordinates_beyond_the_float_range_are_refused(sphere_edge, factor):
+    _, (x, z) = sphere_edge
+    with pytest.raises(ValueError, match="length unit in which they lie within 1e-100"):
+        xec_nlp.fit_profile(x * factor, z * factor)
 
 
 def test_a_far_stray_point_is_dropped_not_read_as_the_scale(small_library, sphere_edge):

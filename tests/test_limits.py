@@ -69,9 +69,10 @@ def test_the_foot_meets_the_glass_at_youngs_angle(k, w):
 def test_the_default_solve_resolves_the_foot_at_every_k():
     """>= 30 vertices off the cap and 1e-6 relative in U at n = 200, k = 1e-3 .. 1e5
     (w = 1.95, b = 3k), against the meniscus method at 200 segments (1e-10)."""
+    meniscus = xec_nlp.MeniscusModel(n=200)
     for k in (1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5):
         sol = xec_nlp.solve_xec(k, W)
-        ref = xec_nlp.MeniscusModel(n=200).solve(k, W)
+        ref = meniscus.solve(k, W)
         assert foot_vertices(sol.profile, sol.h, sol.R) >= 30, (k, sol.method)
         assert abs(sol.energy - ref.energy) <= 1e-6 * abs(ref.energy), (k, sol.method)
 

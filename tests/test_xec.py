@@ -204,8 +204,9 @@ def test_the_reference_does_not_depend_on_its_start():
     """Started at a near-exact solution (the meniscus at 200 segments) the shooting had
     stalled (k = 30, w = 1.97); from a coarse profile at k = 1e5 its integrator ran out of
     steps.  At tol = 1e-13 the three starts agree to 1e-11."""
+    meniscus = xec_nlp.MeniscusModel(n=200)
     for k, w in ((30.0, 1.97), (1e5, 1.95)):
-        starts = [None, xec_nlp.MeniscusModel(n=200).solve(k, w),
+        starts = [None, meniscus.solve(k, w),
                   xec_nlp.solve_xec(k, w, n=64, method="profile")]
         energies = [solve_reference(k, w, start=s, tol=1e-13).energy for s in starts]
         assert max(energies) - min(energies) <= 1e-11 * abs(energies[0]), (k, energies)

@@ -106,6 +106,10 @@ class LevelledEdge:
         return out
 
 
+#: edge coordinates (any length unit) must span more than the first and stay under the second
+COORDINATE_RANGE = (1e-100, 1e100)
+
+
 def _validate(x, z):
     x = np.asarray(x, dtype=float).ravel()
     z = np.asarray(z, dtype=float).ravel()
@@ -117,6 +121,13 @@ def _validate(x, z):
         raise ValueError("the profile contains NaN or infinite coordinates")
     if np.ptp(x) <= 0:
         raise ValueError("all x are equal: the edge points span no width")
+    size = float(max(np.max(np.abs(x)), np.max(np.abs(z))))
+    span = float(max(np.ptp(x), np.ptp(z)))
+    if not (COORDINATE_RANGE[0] < span and size < COORDINATE_RANGE[1]):
+        raise ValueError(f"edge points of up to {size:.3g} spanning {span:.3g}: give them in a "
+                         f"length unit in which they lie within {COORDINATE_RANGE[0]:g}..."
+                         f"{COORDINATE_RANGE[1]:g} (squares and products of such numbers "
+                         "over- or underflow)")
     return np.column_stack([x, z])
 
 

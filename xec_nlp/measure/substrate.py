@@ -311,7 +311,18 @@ def _fills_area(reps, tree, k=24):
 
 
 def circle_fit(x, z):
-    A = np.column_stack([x, z, np.ones_like(x)])
-    sol, *_ = np.linalg.lstsq(A, x**2 + z**2, rcond=None)
-    cx, cz = sol[0] / 2, sol[1] / 2
-    return cx, cz, math.sqrt(max(sol[2] + cx**2 + cz**2, 0.0))
+    """Algebraic (Kasa) circle through ``(x, z)``: centre and radius, in the points' unit.
+
+    The points are centred and scaled to unit size first, so that the columns of the
+    least-squares problem are of one magnitude in any length unit (in metres, or
+    scaled by 1e20, the raw columns ``x``, ``z`` and ``1`` differed by 20 orders and
+    the fit lost every digit)."""
+    x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
+    x0, z0 = float(np.mean(x)), float(np.mean(z))
+    scale = float(max(np.ptp(x), np.ptp(z))) or 1.0
+    u, v = (x - x0) / scale, (z - z0) / scale
+    A = np.column_stack([u, v, np.ones_like(u)])
+    sol, *_ = np.linalg.lstsq(A, u**2 + v**2, rcond=None)
+    cu, cv = sol[0] / 2, sol[1] / 2
+    radius = math.sqrt(max(sol[2] + cu**2 + cv**2, 0.0))
+    return x0 + scale * cu, z0 + scale * cv, scale * radius
