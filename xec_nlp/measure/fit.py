@@ -172,6 +172,7 @@ def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _
             break
         obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
         obj.last = sol if sol.success else last
+        obj.seed(theta, sol)
         theta, _, sol, _, it = levenberg_marquardt(obj, theta, max_iter)
         total += it
         d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
@@ -307,6 +308,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     theta, keep, sol = best.theta, best.keep, best.solution
     obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
     obj.last = sol
+    obj.seed(theta, sol)
     r, sol, s, side = obj(theta)
     J = jacobian(obj, theta, r)
     kept_w = weights[keep]

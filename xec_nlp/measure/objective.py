@@ -82,6 +82,12 @@ class Objective:
         self.cache = {}
         self.last = None
 
+    def seed(self, theta, sol):
+        """Take ``sol`` as the solve at ``theta``'s ``(log k, w)`` (one made already)."""
+        if sol is not None and sol.success:
+            self.cache[(round(theta[0], 12), round(theta[1], 12))] = sol
+            self.last = sol
+
     def solution(self, log_k, w):
         key = (round(log_k, 12), round(w, 12))
         if key not in self.cache:
