@@ -3,11 +3,14 @@
 warm-started from the last against a cold one, and a batch of five-sphere images on
 1 and on 2 worker processes, same run.  Ratios are the measure (machines differ).
 
-    python -m scripts.bench.field [--repeat 2] [--frames 6] [--images 20] [--md PAGE]
+    python -m scripts.bench.field [--repeat 2] [--frames 6] [--images 20] [--single F.npy]
+                                  [--md PAGE]
 
-Runs on older releases too (``scripts/bench_against.py REV scripts.bench.field``):
-where ``fit_field`` is missing, the single view is timed with ``fit_image`` and the
-rest is skipped.
+Runs on older releases too: ``python -m scripts.bench.field --single /tmp/one.npy
+--images 0`` once here (it writes the single view), then ``scripts/bench_against.py
+REV scripts.bench.field -- --single /tmp/one.npy --images 0``: both trees time
+``fit_image`` on that one image (each with its own default library); where
+``fit_field`` is missing the rest is skipped.
 """
 import argparse
 import concurrent.futures
@@ -41,10 +44,18 @@ def _field(bk, radii=(12.0, 18.0, 15.0, 20.0, 13.0), w=1.8, gap=0.5, rng=0):
     return syn.render_field(spheres, PX, SHAPE, rng=rng, glass_row=0.75, dust=5, tilt_deg=1.0)[0]
 
 
-def _single(bk, rng=0):
+def _single(bk, path=None, rng=0):
+    """One sphere (k = 3, w = 1.8, R0 = 30 um) in a 1600 x 1200 frame; read from ``path``
+    (a ``.npy``) when it exists, rendered and saved there when it does not, so that an
+    older release (which lacks ``render_field``) is timed on the very same image."""
+    if path and os.path.exists(path):
+        return np.load(path)
     prof = xec_nlp.solve_xec(3.0, 1.8, b=bk * 3.0, n=300).profile
-    return syn.render_field([(prof, 30.0, SHAPE[1] * PX / 2)], PX, SHAPE, rng=rng,
-                            glass_row=0.75, tilt_deg=1.0)[0]
+    img = syn.render_field([(prof, 30.0, SHAPE[1] * PX / 2)], PX, SHAPE, rng=rng,
+                           glass_row=0.75, tilt_deg=1.0)[0]
+    if path:
+        np.save(path, img)
+    return img
 
 
 def _median_time(func, repeat):
@@ -61,6 +72,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--frames", type=int, default=6, help="frames of the stack")
     ap.add_argument("--images", type=int, default=20, help="five-sphere images in the batch")
+    ap.add_argument("--single", help="a .npy of the single view: read if it exists, else written "
+                    "(for scripts/bench_against.py: both trees time one image)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     with markdown_output(args.md, "scripts.bench.field"):
@@ -76,7 +89,7 @@ def run(args):
     library = lib_mod.default_library(verbose=False)
     model = xec_nlp.XECModel(n=library.n)
     bk = library.b_over_k
-    single, field = _single(bk), _field(bk)
+    single = _single(bk, args.single)
     fit_image(single, PX, library, model=model)          # the model built and warm, as in a batch
     print(f"{SHAPE[1]} x {SHAPE[0]} px at {PX} um/px; median of {args.repeat}\n")
     print("| view | call | spheres fitted | time [s] | ratio to the single view |")
@@ -88,6 +101,7 @@ def run(args):
         return
     out, t_one = _median_time(lambda: fit_field(single, PX, library, model=model), args.repeat)
     print(f"| one sphere | fit_field | {len(out.fits)} | {t_one:.2f} | {t_one / t_image:.2f} |")
+    field = _field(bk)
     out, t_five = _median_time(lambda: fit_field(field, PX, library, model=model), args.repeat)
     print(f"| five spheres (k 1.4-2.4, R0 12-20 um) | fit_field | {len(out.fits)} | {t_five:.2f} | "
           f"{t_five / t_image:.2f} |")
@@ -111,6 +125,8 @@ def run(args):
     print(f"| cold (library start) | {c:.2f} | 1 |")
     print(f"| warm-started from the last frame | {wm:.2f} | {wm / c:.2f} |")
 
+    if args.images <= 0:
+        return
     from skimage import io
     from xec_nlp.measure.batch import fit_files
     with tempfile.TemporaryDirectory() as tmp:

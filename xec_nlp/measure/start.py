@@ -9,7 +9,8 @@ strays and a clipped top do not vote (a cap relative to each node's own R0 favou
 the smallest nodes, and a clipped apex then started a fit in the library's corner).
 :func:`library_starts` returns the best few nodes at their best scale; the fit tries
 the next ones when the first ends badly (:mod:`~xec_nlp.measure.fit`).  All nodes are
-scored at once, on their profiles resampled to :data:`NODE_POINTS` points.
+scored in blocks, on their profiles resampled to :data:`NODE_POINTS` points: first on
+every fourth edge point, then the best tenth (at least :data:`KEEP`) on all of them.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ CAP = 0.05
 NODE_POINTS = 48
 EDGE_POINTS = 200
 BLOCK = 16
+#: at least this many (node, scale) pairs are scored on all points after the rough pass
+KEEP = 24
 
 
 def _distances(points, curves):
@@ -38,6 +41,18 @@ def _distances(points, curves):
     t = np.clip(dot / ab2, 0.0, 1.0)
     d2 = pa2 - 2.0 * t * dot + t * t * ab2
     return np.sqrt(np.maximum(d2.min(axis=2), 0.0))
+
+
+def _scores(candidates, prof, folded, ww, cap):
+    """Capped, weighted squared distances of the points to each ``(node, R0)``."""
+    out = []
+    for c0 in range(0, len(candidates), BLOCK):          # blocks of nodes: cache-sized arrays
+        block = candidates[c0:c0 + BLOCK]
+        c = np.array([i for i, _ in block])
+        R0 = np.array([r for _, r in block])
+        d = np.minimum(_distances(folded[None] / R0[:, None, None], prof[c]) * R0[:, None], cap)
+        out.extend(np.sum((ww[None] * d) ** 2, axis=1))
+    return out
 
 
 def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list:
@@ -58,14 +73,15 @@ def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list
     glass = prof[:, :1] + np.array([SUBSTRATE_REACH, 0.0])
     prof = np.concatenate([glass, prof], axis=1)
     cap = CAP * edge.R0_guess
-    scored = []
-    for R0 in (edge.apex / np.maximum(prof[:, -1, 1], 1e-9), np.full(len(nodes), edge.R0_guess)):
-        for c0 in range(0, len(nodes), BLOCK):           # blocks of nodes: cache-sized arrays
-            c = slice(c0, c0 + BLOCK)
-            d = np.minimum(_distances(folded[None] / R0[c, None, None], prof[c]) * R0[c, None], cap)
-            cost = np.sum((ww[None] * d) ** 2, axis=1)
-            scored.extend(zip(cost, range(c0, c0 + len(cost)), R0[c]))
-    scored.sort()
+    candidates = [(c, R0) for R0 in (edge.apex / np.maximum(prof[:, -1, 1], 1e-9),
+                                     np.full(len(nodes), edge.R0_guess))
+                  for c, R0 in enumerate(R0)]
+    # every node at both scales on every fourth point, then the best tenth on all of them
+    rough = _scores(candidates, prof, folded[::4], ww[::4], cap)
+    best = sorted(range(len(rough)), key=rough.__getitem__)[:max(KEEP, len(rough) // 10)]
+    fine = [candidates[i] for i in best]
+    scored = sorted(zip(_scores(fine, prof, folded, ww, cap), [c for c, _ in fine],
+                        [R0 for _, R0 in fine]))
     out, taken = [], []
     for cost, c, R0 in scored:
         iw, ik = nodes[c]
