@@ -1,4 +1,4 @@
-"""What the scripts share: timing, and writing the tables they print into the docs.
+"""What the scripts share: timing (of calls and of batch fits), and writing the tables they print into the docs.
 
 The scripts are modules of the ``scripts`` package, run from the checkout's root
 (``python -m scripts.bench.core --repeat 5``).  A script that prints a Markdown
@@ -27,6 +27,23 @@ def timed(func, repeat=3):
         out = func()
         times.append(time.perf_counter() - t0)
     return out, statistics.median(times)
+
+
+def batch_walls(paths, library, folder, workers=(1, 2), **options):
+    """Fit the image ``paths`` as one batch (:func:`xec_nlp.measure.batch.fit_files`) on
+    each number of ``workers`` processes, ``fits<workers>.csv`` in ``folder``: yields
+    ``(workers, wall time [s], results)``."""
+    import concurrent.futures
+    from xec_nlp.measure.batch import fit_files
+    for count in workers:
+        csv_path = os.path.join(folder, f"fits{count}.csv")
+        t0 = time.perf_counter()
+        if count == 1:
+            results = fit_files(paths, library, csv_path, **options)
+        else:
+            with concurrent.futures.ProcessPoolExecutor(count) as pool:
+                results = fit_files(paths, library, csv_path, executor=pool, **options)
+        yield count, time.perf_counter() - t0, results
 
 
 def add_markdown_option(parser):

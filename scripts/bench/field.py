@@ -13,7 +13,6 @@ REV scripts.bench.field -- --single /tmp/one.npy --images 0``: both trees time
 ``fit_field`` is missing the rest is skipped.
 """
 import argparse
-import concurrent.futures
 import os
 import statistics
 import tempfile
@@ -25,7 +24,7 @@ import numpy as np
 import xec_nlp
 from xec_nlp.measure import library as lib_mod, synthetic as syn
 
-from .._shared import add_markdown_option, markdown_output
+from .._shared import add_markdown_option, batch_walls, markdown_output, timed
 
 PX = 0.2          # um per pixel
 SHAPE = (1200, 1600)
@@ -58,15 +57,6 @@ def _single(bk, path=None, rng=0):
     return img
 
 
-def _median_time(func, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = func()
-        times.append(time.perf_counter() - t)
-    return out, statistics.median(times)
-
-
 def main(argv=None):
     ap = add_markdown_option(argparse.ArgumentParser())
     ap.add_argument("--repeat", type=int, default=2)
@@ -94,15 +84,15 @@ def run(args):
     print(f"{SHAPE[1]} x {SHAPE[0]} px at {PX} um/px; median of {args.repeat}\n")
     print("| view | call | spheres fitted | time [s] | ratio to the single view |")
     print("|---|---|---|---|---|")
-    _, t_image = _median_time(lambda: fit_image(single, PX, library, model=model), args.repeat)
+    _, t_image = timed(lambda: fit_image(single, PX, library, model=model), args.repeat)
     print(f"| one sphere (k = 3, R0 = 30 um) | fit_image | 1 | {t_image:.2f} | 1 |")
     if fit_field is None:
         print("\n(fit_field is not in this release: the rest is skipped)")
         return
-    out, t_one = _median_time(lambda: fit_field(single, PX, library, model=model), args.repeat)
+    out, t_one = timed(lambda: fit_field(single, PX, library, model=model), args.repeat)
     print(f"| one sphere | fit_field | {len(out.fits)} | {t_one:.2f} | {t_one / t_image:.2f} |")
     field = _field(bk)
-    out, t_five = _median_time(lambda: fit_field(field, PX, library, model=model), args.repeat)
+    out, t_five = timed(lambda: fit_field(field, PX, library, model=model), args.repeat)
     print(f"| five spheres (k 1.4-2.4, R0 12-20 um) | fit_field | {len(out.fits)} | {t_five:.2f} | "
           f"{t_five / t_image:.2f} |")
 
@@ -128,7 +118,6 @@ def run(args):
     if args.images <= 0:
         return
     from skimage import io
-    from xec_nlp.measure.batch import fit_files
     with tempfile.TemporaryDirectory() as tmp:
         paths = []
         for i in range(args.images):
@@ -137,18 +126,9 @@ def run(args):
         print(f"\n| batch of {args.images} five-sphere images | workers | wall [s] | per image [s] | "
               "spheres fitted |")
         print("|---|---|---|---|---|")
-        for workers in (1, 2):
-            csv_path = os.path.join(tmp, f"fits{workers}.csv")
-            t = time.perf_counter()
-            if workers == 1:
-                res = fit_files(paths, library, csv_path, pixel_size=PX)
-            else:
-                with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-                    res = fit_files(paths, library, csv_path, executor=pool, pixel_size=PX)
-            wall = time.perf_counter() - t
+        for workers, wall, res in batch_walls(paths, library, tmp, pixel_size=PX):
             print(f"| | {workers} | {wall:.1f} | {wall / len(paths):.2f} | "
                   f"{sum(len(r.fits) for r in res)} of {5 * len(paths)} |")
-
 
 if __name__ == "__main__":
     main()

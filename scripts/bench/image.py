@@ -5,7 +5,6 @@ images on 1 and on 2 worker processes, same run.
     python -m scripts.bench.image [--images 100] [--repeat 5]
 """
 import argparse
-import concurrent.futures
 import os
 import tempfile
 import time
@@ -15,8 +14,9 @@ import numpy as np
 
 import xec_nlp
 from xec_nlp.measure import library as lib_mod, synthetic as syn
-from xec_nlp.measure.batch import fit_files
 from xec_nlp.measure.image import edges_from_image, fit_image
+
+from .._shared import batch_walls
 
 
 def main(argv=None):
@@ -65,18 +65,9 @@ def main(argv=None):
         print(f"\n| batch of {args.images} images (median {int(np.median([io.imread(p).size for p in paths]))} px) "
               "| workers | wall [s] | per image [s] | failed |")
         print("|---|---|---|---|---|")
-        for workers in (1, 2):
-            out = os.path.join(tmp, f"fits{workers}.csv")
-            t = time.perf_counter()
-            if workers == 1:
-                res = fit_files(paths, library, out, pixel_size=0.2)
-            else:
-                with concurrent.futures.ProcessPoolExecutor(workers) as pool:
-                    res = fit_files(paths, library, out, executor=pool, pixel_size=0.2)
-            wall = time.perf_counter() - t
+        for workers, wall, res in batch_walls(paths, library, tmp, pixel_size=0.2):
             print(f"| | {workers} | {wall:.1f} | {wall / len(paths):.2f} | "
                   f"{sum(r.error is not None for r in res)} |")
-
 
 if __name__ == "__main__":
     main()

@@ -67,8 +67,8 @@ def main():
         times = store_timings(os.path.join(tmp, "store"), args.points, args.n)
         total = time.perf_counter() - t0
         old = {s: npz_rewrite(tmp, s, args.n) for s in sizes}
-    print(f"| points written | store: ms per point (CSV row + profile, fsync'd) | "
-          f"old npz rewrite: ms per point | ratio |")
+    print("| points written | store: ms per point (CSV row + profile, fsync'd) | "
+          "old npz rewrite: ms per point | ratio |")
     print("|---|---|---|---|")
     for s in sizes:
         new = 1e3 * float(np.median(times[s - 10:s]))

@@ -8,7 +8,6 @@ against :func:`xec_nlp.model.limits.stiff_ring`, with the relative corrections o
 the ring's width ``rho0*``, and the TEA (JKR) energy for comparison.
 """
 import argparse
-import math
 
 import xec_nlp
 from xec_nlp.model import limits

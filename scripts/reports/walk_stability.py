@@ -1,6 +1,7 @@
 """Continuation on stiff and extreme cases: walks against cold solves (issue #11).
 
     python -m scripts.reports.walk_stability [--ns 100 400] [--per-decade 1] [--check-n 1600]
+                                     [--ks K..] [--ws W..] [--bk B..] [--method profile|auto]
                                      [--step-options JSON] [--out DIR]
 
 The stability grid's k values (1e-3 .. 1e5, a decade a step; ``--per-decade N``
@@ -13,7 +14,12 @@ discretised problem, and the point is solved cold again on a ``--check-n``
 mesh to see which of the two is nearer the mesh-converged answer.  Prints a
 summary per n and the differing cases; writes walks.csv (incrementally) when
 ``--out`` is given.  ``--step-options`` (a JSON object) gives the walks'
-models IPOPT options for their steps (``XECModel(step_options=...)``).
+models IPOPT options for their steps (``XECModel(step_options=...)``).  ``--ks``
+(the decades' ends of the walk), ``--ws`` and ``--bk`` replace the grid (issue 21's
+cases: ``--ks 30 300 3000 --per-decade 5 --ws 1.99 1.995 1.999 --bk 3``);
+``--method auto`` walks the default model (the meniscus at large k) instead of the
+full profile.  The summary counts the steps continuation checked against a cold solve
+(a jump from its secant prediction) and those it noted as on another minimum.
 """
 import argparse
 import csv
@@ -24,6 +30,7 @@ import numpy as np
 
 import xec_nlp
 from xec_nlp.analyse.continuation import continuation
+from xec_nlp.solve.auto_model import AutoXECModel
 
 KS = [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
 WS = [0.2, 0.5, 1.0, 1.5, 1.95, 1.999]
@@ -44,8 +51,15 @@ def main():
     ap.add_argument("--check-n", type=int, default=1600)
     ap.add_argument("--step-options", type=json.loads, default={},
                     help="JSON object of IPOPT step options of the walks")
+    ap.add_argument("--ks", type=float, nargs="+", default=KS,
+                    help="the walk's values of k at which it is compared (log-spaced)")
+    ap.add_argument("--ws", type=float, nargs="+", default=WS)
+    ap.add_argument("--bk", type=float, nargs="+", default=BK, help="values of b/k")
+    ap.add_argument("--method", choices=("profile", "auto"), default="profile")
     ap.add_argument("--out")
     args = ap.parse_args()
+    if args.method == "auto" and args.step_options:
+        ap.error("--step-options are the full profile model's: not with --method auto")
     writer = None
     if args.out:
         os.makedirs(args.out, exist_ok=True)
@@ -53,15 +67,19 @@ def main():
         writer = csv.DictWriter(fh, fieldnames=FIELDS)
         writer.writeheader()
     check = xec_nlp.XECModel(n=args.check_n)
-    walk_ks = np.geomspace(KS[0], KS[-1], (len(KS) - 1) * args.per_decade + 1)
-    walk_ks[::args.per_decade] = KS  # the decades exactly
+    ks = sorted(args.ks)
+    walk_ks = np.geomspace(ks[0], ks[-1], (len(ks) - 1) * args.per_decade + 1)
+    walk_ks[::args.per_decade] = ks  # the compared values exactly
     summary, differing = [], []
     for n in args.ns:
-        model = xec_nlp.XECModel(n=n, step_options=args.step_options)
-        rows = []
-        for w in WS:
-            for bk in BK:
+        model = (xec_nlp.XECModel(n=n, step_options=args.step_options) if args.method == "profile"
+                 else AutoXECModel(n=n))
+        rows, checks, noted = [], 0, 0
+        for w in args.ws:
+            for bk in args.bk:
                 walk = continuation(walk_ks, w=w, b_over_k=bk, solver=model)
+                checks += walk.cold_checks
+                noted += sum(any("another minimum" in note for note in sol.notes) for sol in walk)
                 for sol in list(walk)[::args.per_decade]:
                     k = sol.params.k
                     cold = model.solve(k, w, b=bk * k, raise_on_failure=False)
@@ -79,13 +97,15 @@ def main():
         apart = [r for r in both if abs(r["rel_diff"]) > 1e-6]
         summary.append((n, len(rows), sum(r["walk_success"] for r in rows),
                         max(abs(r["rel_diff"]) for r in both), len(apart),
-                        sum(r["rel_diff"] < 0 for r in apart)))
+                        sum(r["rel_diff"] < 0 for r in apart), checks, noted))
         differing += apart
+    print(f"{args.method} model; k {ks[0]:g}..{ks[-1]:g}, {args.per_decade} step(s) between "
+          f"compared values; w {args.ws}; b/k {args.bk}\n")
     print("| n | points | walk converged | max rel. diff walk - cold | points > 1e-6 apart "
-          "| of them walk lower |")
-    print("|---|---|---|---|---|---|")
-    for n, total, ok, worst, count, lower in summary:
-        print(f"| {n} | {total} | {ok} | {worst:.1e} | {count} | {lower} |")
+          "| of them walk lower | steps checked cold | noted on another minimum |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, total, ok, worst, count, lower, checks, noted in summary:
+        print(f"| {n} | {total} | {ok} | {worst:.1e} | {count} | {lower} | {checks} | {noted} |")
     if not differing:
         return
     print(f"\nPoints > 1e-6 apart, with a cold solve at n = {args.check_n}:\n")

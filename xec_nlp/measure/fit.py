@@ -139,14 +139,6 @@ def positive(name, value, what) -> float:
     return value
 
 
-def positive(name, value, what) -> float:
-    """``value`` as a float when it is a finite real number > 0, else a ValueError naming it."""
-    value = real_number(name, value)
-    if not value > 0:
-        raise ValueError(f"{name} = {value:g} must be > 0 ({what})")
-    return value
-
-
 @dataclass
 class _Attempt:
     theta: np.ndarray

@@ -40,7 +40,7 @@ import math
 import numpy as np
 
 from ..model import geometry
-from ..model.geometry import SPHERE_AREA, SPHERE_VOLUME
+from ..model.geometry import SPHERE_VOLUME
 from ..model.limits import young_dupre_height  # noqa: F401  (the bracket's lower end)
 from ..model.params import Params
 from ..model.solution import Solution
