@@ -276,6 +276,18 @@ def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path)
     assert row["pixel_size_from"] == "given" and abs(float(row["R0"]) / 20.0 - 1) < 0.01
 
 
+def test_a_stack_labelled_as_channels_is_refused_with_the_fix(tmp_path):
+    """tifffile.imwrite(..., imagej=True) of a (frames, rows, cols) array without axes
+    labels it channels: the file is refused, saying how to label the frames."""
+    from xec_nlp.measure.microscope import open_recording
+    frames = np.zeros((3, 40, 60), dtype=np.uint8)
+    tifffile.imwrite(tmp_path / "channels.tif", frames, imagej=True)
+    with pytest.raises(ValueError, match=r"axes CYX .* 3 channels are frames .*'axes': 'TYX'"):
+        open_recording(tmp_path / "channels.tif")
+    tifffile.imwrite(tmp_path / "frames.tif", frames, imagej=True, metadata={"axes": "TYX"})
+    assert open_recording(tmp_path / "frames.tif").frames == 3
+
+
 def _stack(frames=20, spheres=1):
     """A time-lapse: spheres of k = 2 (R0 8 um) and 1 (6 um) adhering, w from 1.4 to 1.8."""
     out = []

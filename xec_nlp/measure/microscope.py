@@ -119,8 +119,14 @@ def _frames_of(series, path):
     if not others:
         return data, 1
     if len(others) > 1 or others not in FRAME_AXES:
+        hint = ""
+        if others == "C":
+            hint = (f" (if these {data.shape[0]} channels are frames of a time-lapse, label them: "
+                    "in ImageJ Image > Hyperstacks > Re-order Hyperstack, channels to frames; "
+                    "tifffile.imwrite(..., imagej=True, metadata={'axes': 'TYX'}))")
         raise ValueError(f"{path}: a stack with axes {series.axes} of shape {series.shape}: give "
-                         "one field as a sequence of grey frames (one channel, one axis of frames)")
+                         "one field as a sequence of grey frames (one channel, one axis of frames)"
+                         + hint)
     return data, data.shape[0]
 
 
