@@ -63,12 +63,18 @@ def finite(name, value, *, low=None, high=None, low_open=True, high_open=True, u
     return value
 
 
-def add_elastic_option(group):
-    """``--elastic``: the elastic law (:data:`xec_nlp.model.terms.ELASTIC_LAWS`), for
-    ``xec-solve`` and ``xec-sweep``."""
+def add_solver_options(group):
+    """``--n --method --elastic``: the mesh, the transcription and the elastic law
+    (:data:`xec_nlp.model.terms.ELASTIC_LAWS`), for ``xec-solve`` and ``xec-sweep``."""
+    group.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
+    group.add_argument("--method", choices=("auto", "profile", "meniscus"), default="auto",
+                       help="XEC transcription: auto (the default: the full profile below k = 30, "
+                            "the meniscus with n/4 segments above, where the foot is small), "
+                            "profile (the whole free surface meshed) or meniscus (only the foot; "
+                            "n counts its segments)")
     group.add_argument("--elastic", choices=("hertz", "sneddon"), default="hertz",
-                       help="elastic law: hertz (the paper's k a^5/15) or sneddon (the exact "
-                            "sphere, for large contact radii; keeps a < R0)")
+                       help="elastic law: hertz (the paper's k a^5/15) or sneddon (Sneddon's exact "
+                            "sphere at zero load, for large contact radii; a stays below R0)")
 
 
 def add_physical_options(parser, many: bool):

@@ -13,7 +13,7 @@ import sys
 
 from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
-from .common import (EXIT_FAILED, EXIT_OK, Parser, add_elastic_option, add_physical_options,
+from .common import (EXIT_FAILED, EXIT_OK, Parser, add_solver_options, add_physical_options,
                      command, finite, physical_scale, rigidity_from_young, usage_error)
 
 PROG = "xec-solve"
@@ -58,13 +58,7 @@ def parser():
                                             "(4 (1 - 2 nu)); also converts --E")
     g.add_argument("--model", choices=("xec", "tea"), default="xec",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot)")
-    g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
-    g.add_argument("--method", choices=("auto", "profile", "meniscus"), default="auto",
-                   help="XEC transcription: auto (the default: the full profile below k = 30, the "
-                        "meniscus with n/4 segments above, where the foot is small), profile "
-                        "(the whole free surface meshed) or meniscus (only the foot; n counts "
-                        "its segments)")
-    add_elastic_option(g)
+    add_solver_options(g)
     g = p.add_argument_group("distinct gel and fluid surfaces (meniscus method; default: the "
                              "paper's, s_gel = s, w_gel = w, s_gf = 0)")
     g.add_argument("--s-gel", type=float, help="gel surface tension / gamma, > 0")

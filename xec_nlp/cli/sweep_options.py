@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from ..analyse.continuation import VARIABLES
 from ..model.params import DEFAULT_B_OVER_K
-from .common import Parser, add_elastic_option, add_physical_options
+from .common import Parser, add_solver_options, add_physical_options
 
 PROG = "xec-sweep"
 DESCRIPTION = (
@@ -86,13 +86,7 @@ def parser():
     phys.add_argument("--E-range", type=float, nargs=2, metavar=("EMIN", "EMAX"),
                       help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
     g = p.add_argument_group("run")
-    g.add_argument("--n", type=int, default=200, help="XEC profile segments (>= 8)")
-    g.add_argument("--method", choices=("auto", "profile", "meniscus"), default="auto",
-                   help="XEC transcription: auto (the default: the full profile below k = 30, the "
-                        "meniscus with n/4 segments above, where the foot is small), profile "
-                        "(the whole free surface meshed) or meniscus (only the foot; n counts "
-                        "its segments)")
-    add_elastic_option(g)
+    add_solver_options(g)
     g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
                    help="xec: gel cap with a fluid foot; tea: the cap alone (no foot); both")
     g.add_argument("--out", default="sweep_out", help="output folder")
