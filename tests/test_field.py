@@ -333,3 +333,26 @@ def test_a_stack_cut_off_mid_frame_resumes_from_the_frames_it_lacks(library, tmp
         [(str(f), str(s)) for f in range(4) for s in (1, 2)]
     again = fit_files([path], library, csv_path, resume=True)     # opened, nothing left to fit
     assert [r.rows for r in again] == [[]] and len(list(csv.DictReader(open(csv_path)))) == 8
+
+
+def _rigid_ball(R=20.0, noise=0.02, rng=0):
+    """A rigid ball on the glass: a circle touching the line at one point (no
+    contact region), glass on both sides; a shape the model makes only as k -> inf."""
+    rng = np.random.default_rng(rng)
+    t = np.linspace(-0.95 * np.pi, 0.95 * np.pi, 300)
+    gx = np.concatenate([np.linspace(-3 * R, -0.1 * R, 80), np.linspace(0.1 * R, 3 * R, 80)])
+    x = np.concatenate([R * np.sin(t), gx])
+    z = np.concatenate([R - R * np.cos(t), np.zeros_like(gx)])
+    return x, z + rng.normal(0, noise, x.size)
+
+
+def test_a_rigid_ball_gives_a_lower_bound_of_k_not_a_liquid(library, model):
+    """k running to the rigid limit had been reported as a liquid's bound ("k < 1e4" for a
+    fitted 6e7): a stiff shape bounds k from below."""
+    fit = xec_nlp.fit_profile(*_rigid_ball(), library, model=model)
+    assert "k_bound" in fit.flags and np.isnan(fit.k_std) and np.isnan(fit.k_upper_95)
+    assert 1e3 < fit.k_lower_95 <= fit.k
+    assert fit.k_text().startswith(">") and fit.row()["k_lower_95"] == fit.k_lower_95
+    assert any("rigid sphere's" in w for w in fit.warnings)
+    assert not any("liquid" in w for w in fit.warnings)
+

@@ -139,3 +139,25 @@ def test_xec_fit_command(library, model, tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         fit_main([str(tmp_path / "missing.csv"), "--library", str(lib_path)])
     assert exc.value.code == 2
+
+
+def test_a_fit_that_cannot_leave_its_start_is_no_measurement(library, model, monkeypatch):
+    """When no Levenberg-Marquardt step lowers the misfit (as on a steel ball's photo),
+    k and w are the start's: success False, no error bars, left out of a population."""
+    sol = model.solve(3.0, 1.8, b=library.b_over_k * 3.0)
+    x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=7)
+    good = fitting_fit.fit_profile(x, z, library, model=model)
+
+    def stuck(obj, theta, max_iter, free=None):
+        r, sol, *_ = obj(theta)
+        return theta, r, sol, None, 1
+
+    monkeypatch.setattr(fitting_fit, "levenberg_marquardt", stuck)
+    fit = fitting_fit.fit_profile(x, z, library, model=model)
+    assert "unmoved" in fit.flags and not fit.success
+    assert np.isnan(fit.k_std) and np.isnan(fit.w_std)
+    assert (fit.k, fit.w) == (fit.library_k, fit.library_w)
+    assert any("not a measurement" in w for w in fit.warnings)
+    pop = xec_nlp.fit_population([good, fit], 2000.0)
+    alone = xec_nlp.fit_population([good], 2000.0)
+    assert pop.gamma == pytest.approx(alone.gamma, rel=1e-12) and pop.w == pytest.approx(alone.w)

@@ -67,8 +67,7 @@ def main(argv=None):
             view = fit_field(img, px, library, model=model)
             fits = [s.fit for s in view.spheres if s.fit is not None]
             for (k, w, R0), fit in zip(truths, fits):
-                kk = (f"< {fit.k_upper_95:.3g} (95 %)" if "k_bound" in fit.flags
-                      else f"{fit.k:.4g} ± {fit.k_std:.2g}")
+                kk = fit.k_text()
                 errors = ", ".join([_sigmas(fit.k, fit.k_std, k) if k else "-",
                                     _sigmas(fit.w, fit.w_std, w), _sigmas(fit.R0, fit.R0_std, R0)])
                 angle = (f" ({math.degrees(math.acos(min(max(fit.w - 1, -1), 1))):.2f} deg)"

@@ -92,7 +92,7 @@ def _fits(folder, pixel_size=2.0):
             if f is None:
                 print(f"| {name} #{s.sphere} | refused: {s.reason} | | | | | |")
                 continue
-            k = f"< {f.k_upper_95:.3g} (95 %)" if "k_bound" in f.flags else f"{f.k:.3g} ± {f.k_std:.2g}"
+            k = f.k_text(3)
             angle = np.degrees(np.arccos(np.clip(f.w - 1, -1, 1)))
             print(f"| {name} | {k} | {f.w:.3f} ± {f.w_std:.2g} ({angle:.1f} deg) | {f.misfit:.2f} | "
                   f"{f.edge.top_noise / pixel_size:.2f} / {f.edge.noise / pixel_size:.2f} | "

@@ -207,8 +207,7 @@ def main(argv=None) -> int:
 
 
 def _table_line(path, fit):
-    k = (f"< {fit.k_upper_95:.3g} (95 %)" if "k_bound" in fit.flags
-         else f"{fit.k:.4g} ± {fit.k_std:.2g}")
+    k = fit.k_text()
     note = "; ".join([fit.message] + fit.warnings)
     line = (f"| {path} | {fit.frame} | {fit.sphere} | {k} | {fit.w:.4f} ± {fit.w_std:.2g} | "
             f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.misfit:.2f} | {note} |")

@@ -29,9 +29,9 @@ from ..records import Interrupted, Table, one_line, read_table
 
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg")
 FIELDS = ("file", "frame", "time_s", "sphere", "objects", "x_px", "y_px", "k", "k_std",
-          "k_upper_95", "w", "w_std", "R0", "R0_std", "residual_rms", "noise", "misfit",
+          "k_upper_95", "k_lower_95", "w", "w_std", "R0", "R0_std", "residual_rms", "noise", "misfit",
           "n_points", "dropped_fraction", "contact_angle_left", "contact_angle_right",
-          "pixel_size", "pixel_size_from", "K_Pa", "K_Pa_std", "K_Pa_upper_95", "W_N_per_m",
+          "pixel_size", "pixel_size_from", "K_Pa", "K_Pa_std", "K_Pa_upper_95", "K_Pa_lower_95", "W_N_per_m",
           "W_std", "flags", "success", "message", "warnings")
 
 

@@ -35,7 +35,7 @@ from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
 from .objective import W_RANGE, Objective, jacobian, levenberg_marquardt, residuals
 from .start import library_starts
-from .uncertainty import covariance, k_upper_bound
+from .uncertainty import covariance, k_lower_bound, k_upper_bound
 
 #: more than this share of points dropped as outliers is said, and other starts are tried
 DROP_LIMIT = 0.03
@@ -86,10 +86,13 @@ class ProfileFit:
     #: rms distance of the points to the model over the noise of the edge where it is clean
     #: (the top of the sphere, the glass): about 1 when the model explains the edge
     misfit: float = math.nan
-    #: 95 % upper bound of k when k runs to the model's liquid limit (then ``k_std`` is NaN)
+    #: 95 % upper bound of k when k runs to the model's liquid limit, lower bound when it
+    #: runs to the rigid one (flag ``k_bound``; then ``k_std`` is NaN)
     k_upper_95: float = math.nan
+    k_lower_95: float = math.nan
     #: short names of what to check: ``misfit``, ``dropped``, ``library_edge``, ``k_bound``,
-    #: ``w_bound`` (each explained in ``warnings``)
+    #: ``w_bound``, ``unmoved`` (no step from the start helped: then ``success`` is False and
+    #: ``k_std``, ``w_std`` are NaN), ``angle`` (each explained in ``warnings``)
     flags: list = field(default_factory=list)
     #: which frame of a stack (``""`` for a single image) and which object of its field
     frame: object = ""
@@ -118,9 +121,19 @@ class ProfileFit:
         x, z = both[:, 0], both[:, 1]
         return np.column_stack([c * x - s * z + axis, s * x + c * z + z0])
 
+    def k_text(self, digits=4) -> str:
+        """k as a person should read it: ``"< 0.8 (95 %)"`` or ``"> 2e+03 (95 %)"`` when
+        only a bound is measured, ``"3.05 ± 0.02"`` otherwise."""
+        if math.isfinite(self.k_upper_95):
+            return f"< {self.k_upper_95:.3g} (95 %)"
+        if math.isfinite(self.k_lower_95):
+            return f"> {self.k_lower_95:.3g} (95 %)"
+        return f"{self.k:.{digits}g} ± {self.k_std:.2g}"
+
     def row(self) -> dict:
         """A flat dict for a CSV row."""
-        out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95, "w": self.w,
+        out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95,
+               "k_lower_95": self.k_lower_95, "w": self.w,
                "w_std": self.w_std, "R0": self.R0, "R0_std": self.R0_std,
                "residual_rms": self.residual_rms, "noise": self.noise, "misfit": self.misfit,
                "n_points": self.n_points, "dropped_fraction": self.dropped_fraction,
@@ -190,9 +203,13 @@ def _on_library_edge(library, k, w, theta, start):
     if k < K_LIQUID:
         return False                   # the liquid limit, reported as a bound instead
     ks, ws = library.ks, library.ws
-    unmoved = abs(theta[0] - math.log(start[0])) < 1e-6 and abs(theta[1] - start[1]) < 1e-6
     return (not library.contains(k, w) or k >= 0.99 * ks.max() or k <= 1.01 * ks.min()
-            or w <= 1.01 * ws.min() or unmoved)
+            or w <= 1.01 * ws.min() or _unmoved(theta, start))
+
+
+def _unmoved(theta, start):
+    """Whether ``(log k, w)`` ended where the start put them: no step lowered the misfit."""
+    return abs(theta[0] - math.log(start[0])) < 1e-6 and abs(theta[1] - start[1]) < 1e-6
 
 
 def _predicted(previous):
@@ -324,6 +341,12 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         notes.append(f"on or outside the library's edge ({library.describe()}): the fit is not "
                      f"bounded by it, but check the start; library start k={best.start[0]:g}, "
                      f"w={best.start[1]:g}")
+    unmoved = _unmoved(theta, best.start)
+    if unmoved:
+        flags.append("unmoved")
+        warnings.append(f"no step from the start (k = {best.start[0]:.4g}, w = {best.start[1]:.4g}) "
+                        "lowered the misfit: k and w are that start's, not a measurement (no error "
+                        "bars; a shape the model does not make, such as a rigid ball's point contact)")
     if math.isfinite(misfit) and misfit > MISFIT_LIMIT:
         flags.append("misfit")
         warnings.append(f"the model misses the edge: its rms distance to all points is "
@@ -332,12 +355,17 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     if theta[1] >= W_RANGE[1] - 1e-6:
         flags.append("w_bound")
         warnings.append("w reached its upper bound 2 (complete wetting): the foot is not resolved")
-    k_upper = math.nan
-    if k < K_LIQUID or std[0] > 1.0:
-        k_upper = k_upper_bound(obj, theta, r, cov)
+    k_upper = k_lower = math.nan
+    if (k < K_LIQUID or std[0] > 1.0) and not unmoved:
         flags.append("k_bound")
-        warnings.append(f"k is not measured: the shape is a liquid's within the noise; "
-                        f"k < {k_upper:.3g} at 95 %")
+        if k < 1.0:         # towards the liquid: the shape bounds k from above
+            k_upper = k_upper_bound(obj, theta, r, cov)
+            warnings.append(f"k is not measured: the shape is a liquid's within the noise; "
+                            f"k < {k_upper:.3g} at 95 %")
+        else:               # towards the rigid sphere: from below
+            k_lower = k_lower_bound(obj, theta, r, cov)
+            warnings.append(f"k is not measured: the shape is a rigid sphere's within the noise; "
+                            f"k > {k_lower:.3g} at 95 %")
     physical = None
     if gamma is not None:
         R0_m = R0 * length_unit
@@ -346,15 +374,18 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         physical = {"R0_m": R0_m, "K_Pa": K, "K_Pa_std": K * math.sqrt(max(var_logK, 0.0)),
                     "W_N_per_m": w * gamma, "W_std": std[1] * gamma}
         if "k_bound" in flags:
-            physical.update(K_Pa=math.nan, K_Pa_std=math.nan, K_Pa_upper_95=k_upper * gamma / R0_m)
-    k_std = math.nan if "k_bound" in flags else k * std[0]
+            physical.update(K_Pa=math.nan, K_Pa_std=math.nan, K_Pa_upper_95=k_upper * gamma / R0_m,
+                            K_Pa_lower_95=k_lower * gamma / R0_m)
+    k_std = math.nan if "k_bound" in flags or unmoved else k * std[0]
+    w_std = math.nan if unmoved else float(std[1])
     step = None
     if warm_start is not None and best.start is not None and best is not None and tried == 1:
         step = theta[:3] - np.array([math.log(warm_start.k), warm_start.w, math.log(warm_start.R0)])
-    return ProfileFit(k=k, w=w, R0=R0, k_std=k_std, w_std=float(std[1]), R0_std=R0 * std[2],
+    return ProfileFit(k=k, w=w, R0=R0, k_std=k_std, w_std=w_std, R0_std=R0 * std[2],
                       cov=cov, residual_rms=rms, noise=noise, n_points=int(keep.sum()),
                       n_dropped=int((~keep).sum()), library_k=best.start[0], library_w=best.start[1],
-                      success=bool(sol.success), message="; ".join(notes) or "ok",
+                      success=bool(sol.success) and not unmoved, message="; ".join(notes) or "ok",
                       iterations=best.iterations, solution=sol, edge=edge, theta=theta,
                       warnings=warnings, physical=physical, dropped_fraction=dropped,
-                      misfit=misfit, k_upper_95=k_upper, flags=flags, step=step)
+                      misfit=misfit, k_upper_95=k_upper, k_lower_95=k_lower, flags=flags,
+                      step=step)

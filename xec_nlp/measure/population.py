@@ -6,7 +6,7 @@ sphere gives ``gamma_i = K_i R0_i / k_i`` and ``W_i = w_i gamma``.  The
 population values are inverse-variance weighted means of ``log gamma_i``
 (variance from each fit's ``cov`` of ``(log k, log R0)``, which a misfit widens, so
 a sphere the model fits badly weighs less; a sphere whose k is only a bound gives
-no gamma) and of ``w_i``;
+no gamma, and one that did not move from its start neither gamma nor W) and of ``w_i``;
 their errors are the weighted standard errors, inflated by the Birge ratio
 ``sqrt(chi2 / (n - 1))`` when the spheres scatter more than their error bars
 say (a material is never perfectly uniform).  Nothing here solves the model.
@@ -92,16 +92,18 @@ def fit_population(fits, K, *, length_unit=1e-6) -> PopulationFit:
     R0 = np.array([f.R0 for f in fits]) * length_unit
     var_log_gamma = np.array([f.cov[0, 0] + f.cov[2, 2] - 2 * f.cov[0, 2] for f in fits])
     log_gamma = np.log(K * R0 / k)
-    measured = np.array(["k_bound" not in getattr(f, "flags", ()) for f in fits])
+    fitted = np.array(["unmoved" not in f.flags for f in fits])
+    measured = fitted & np.array(["k_bound" not in f.flags for f in fits])
     if not measured.any():
         raise ValueError("no fit measures k (every one is a liquid's shape, k reported as a "
-                         "bound): gamma cannot be had from K")
+                         "bound, or a fit that did not move from its start): gamma cannot be "
+                         "had from K")
     lg, lg_err, birge = _weighted(log_gamma[measured],
                                   np.sqrt(np.maximum(var_log_gamma[measured], 1e-12)))
     gamma = math.exp(lg)
     w_i = np.array([f.w for f in fits])
     w_sd = np.array([max(f.w_std, 1e-6) for f in fits])
-    w, w_err, _ = _weighted(w_i, w_sd)
+    w, w_err, _ = _weighted(w_i[fitted], w_sd[fitted])
     k_expected = K * R0 / gamma
     resid = (np.log(k) - np.log(k_expected)) / np.sqrt(np.maximum(var_log_gamma, 1e-12))
     W = w * gamma

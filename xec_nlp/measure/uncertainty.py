@@ -101,7 +101,18 @@ def k_upper_bound(obj, theta, r, cov, k_max=1e4):
     the optimum where the profile of the cost (the other five parameters refitted)
     rises by :data:`CHI2_95` in units of the residual variance, that variance scaled
     by the HAC covariance of log R0 over its plain least-squares one (the edge's
-    correlation length)."""
+    correlation length); ``k_max`` when it never does."""
+    return _k_bound(obj, theta, r, cov, math.log(k_max), +1)
+
+
+def k_lower_bound(obj, theta, r, cov, k_min=1e-2):
+    """The 95 % lower bound of k of a fit whose k runs to the rigid limit (a sphere
+    that hardly flattens): as :func:`k_upper_bound`, walking down; ``k_min`` when the
+    cost never rises by :data:`CHI2_95`."""
+    return _k_bound(obj, theta, r, cov, math.log(k_min), -1)
+
+
+def _k_bound(obj, theta, r, cov, log_limit, direction):
     from .objective import jacobian, levenberg_marquardt
     J = jacobian(obj, theta, r)
     n, p = J.shape
@@ -111,8 +122,10 @@ def k_upper_bound(obj, theta, r, cov, k_max=1e4):
     scale = s2 * inflation
     base = float(r @ r)
     free = np.array([False, True, True, True, True, True])
+    step = 0.25 * math.log(10) * direction
+    start = (max(theta[0], math.log(1e-6)) if direction > 0 else min(theta[0], math.log(1e12)))
     th, log_prev, rise_prev = theta.copy(), theta[0], 0.0
-    for log_k in np.arange(max(theta[0], math.log(1e-6)) + 0.5 * math.log(10), math.log(k_max), 0.25 * math.log(10)):
+    for log_k in np.arange(start + 2 * step, log_limit, step):
         th[0] = log_k
         th, r_k, *_ = levenberg_marquardt(obj, th, 6, free=free)
         rise = (float(r_k @ r_k) - base) / scale
@@ -120,4 +133,4 @@ def k_upper_bound(obj, theta, r, cov, k_max=1e4):
             t = (CHI2_95 - rise_prev) / max(rise - rise_prev, 1e-300)
             return float(math.exp(log_prev + t * (log_k - log_prev)))
         log_prev, rise_prev = log_k, max(rise, 0.0)
-    return float(k_max)
+    return float(math.exp(log_limit))
