@@ -35,7 +35,7 @@ from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
 from .objective import W_RANGE, Objective, jacobian, levenberg_marquardt, residuals
 from .start import library_starts
-from .uncertainty import covariance, k_lower_bound, k_upper_bound
+from .uncertainty import K_BOUND_RANGE, covariance, k_lower_bound, k_upper_bound
 
 #: more than this share of points dropped as outliers is said, and other starts are tried
 DROP_LIMIT = 0.03
@@ -123,11 +123,14 @@ class ProfileFit:
 
     def k_text(self, digits=4) -> str:
         """k as a person should read it: ``"< 0.8 (95 %)"`` or ``"> 2e+03 (95 %)"`` when
-        only a bound is measured, ``"3.05 ± 0.02"`` otherwise."""
+        only a bound is measured, ``"not measured"`` when not even that, ``"3.05 ± 0.02"``
+        otherwise."""
         if math.isfinite(self.k_upper_95):
             return f"< {self.k_upper_95:.3g} (95 %)"
         if math.isfinite(self.k_lower_95):
             return f"> {self.k_lower_95:.3g} (95 %)"
+        if "k_bound" in self.flags:
+            return "not measured"
         return f"{self.k:.{digits}g} ± {self.k_std:.2g}"
 
     def row(self) -> dict:
@@ -360,12 +363,15 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         flags.append("k_bound")
         if k < 1.0:         # towards the liquid: the shape bounds k from above
             k_upper = k_upper_bound(obj, theta, r, cov)
-            warnings.append(f"k is not measured: the shape is a liquid's within the noise; "
-                            f"k < {k_upper:.3g} at 95 %")
+            what = f"the shape is a liquid's within the noise; k < {k_upper:.3g} at 95 %"
         else:               # towards the rigid sphere: from below
             k_lower = k_lower_bound(obj, theta, r, cov)
-            warnings.append(f"k is not measured: the shape is a rigid sphere's within the noise; "
-                            f"k > {k_lower:.3g} at 95 %")
+            what = f"the shape is a rigid sphere's within the noise; k > {k_lower:.3g} at 95 %"
+        lo, hi = K_BOUND_RANGE
+        if k_upper >= hi / 1.0001 or k_lower <= lo * 1.0001:     # the walk met its end
+            k_upper = k_lower = math.nan          # the cost hardly changes over the whole range
+            what = f"the cost hardly changes from k = {lo:g} to {hi:g}: no bound either"
+        warnings.append(f"k is not measured: {what}")
     physical = None
     if gamma is not None:
         R0_m = R0 * length_unit

@@ -96,7 +96,11 @@ def covariance(J, r, groups, order, sq_w, glass, edge_position=0.0, misfit=math.
 CHI2_95 = 3.841
 
 
-def k_upper_bound(obj, theta, r, cov, k_max=1e4):
+#: the range of k in which :func:`k_upper_bound` and :func:`k_lower_bound` look
+K_BOUND_RANGE = (1e-2, 1e4)
+
+
+def k_upper_bound(obj, theta, r, cov, k_max=K_BOUND_RANGE[1]):
     """The 95 % upper bound of k of a fit whose k runs to the liquid limit: the k above
     the optimum where the profile of the cost (the other five parameters refitted)
     rises by :data:`CHI2_95` in units of the residual variance, that variance scaled
@@ -105,7 +109,7 @@ def k_upper_bound(obj, theta, r, cov, k_max=1e4):
     return _k_bound(obj, theta, r, cov, math.log(k_max), +1)
 
 
-def k_lower_bound(obj, theta, r, cov, k_min=1e-2):
+def k_lower_bound(obj, theta, r, cov, k_min=K_BOUND_RANGE[0]):
     """The 95 % lower bound of k of a fit whose k runs to the rigid limit (a sphere
     that hardly flattens): as :func:`k_upper_bound`, walking down; ``k_min`` when the
     cost never rises by :data:`CHI2_95`."""
