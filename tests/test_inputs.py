@@ -50,6 +50,8 @@ def test_warm_start_must_be_a_solution():
         xec_nlp.solve_xec(1.0, 1.9, warm_start="x")
     with pytest.raises(TypeError, match="warm_start"):
         xec_nlp.MeniscusModel(20).solve(1.0, 1.9, warm_start=3)
+    with pytest.raises(TypeError, match="warm_start must be the FieldFit"):
+        xec_nlp.fit_field(np.zeros((50, 50)), 0.2, warm_start="x")
 
 
 @pytest.mark.parametrize("k", [1e30, 1e100, 1e300])

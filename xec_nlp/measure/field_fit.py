@@ -121,6 +121,9 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     """
     check_pixel_size(pixel_size, length_unit)
     pixel_size = float(pixel_size)
+    if warm_start is not None and not isinstance(warm_start, FieldFit):
+        raise TypeError(f"warm_start must be the FieldFit of the previous frame (fit_field), "
+                        f"got {type(warm_start).__name__}")
     img = load_image(image)
     options = dict(gamma=gamma, length_unit=length_unit, model=model,
                    contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
