@@ -157,7 +157,7 @@ def test_a_fit_that_cannot_leave_its_start_is_no_measurement(library, model, mon
     assert "unmoved" in fit.flags and not fit.success
     assert np.isnan(fit.k_std) and np.isnan(fit.w_std)
     assert (fit.k, fit.w) == (fit.library_k, fit.library_w)
-    assert any("not a measurement" in w for w in fit.warnings)
+    assert any("not a measurement" in w for w in fit.warnings) and "not fitted" in fit.k_text()
     pop = xec_nlp.fit_population([good, fit], 2000.0)
     alone = xec_nlp.fit_population([good], 2000.0)
     assert pop.gamma == pytest.approx(alone.gamma, rel=1e-12) and pop.w == pytest.approx(alone.w)

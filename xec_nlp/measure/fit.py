@@ -123,7 +123,8 @@ class ProfileFit:
 
     def k_text(self, digits=4) -> str:
         """k as a person should read it: ``"< 0.8 (95 %)"`` or ``"> 2e+03 (95 %)"`` when
-        only a bound is measured, ``"not measured"`` when not even that, ``"3.05 ± 0.02"``
+        only a bound is measured, ``"not measured"`` when not even that, the start's k
+        with ``"(its start: not fitted)"`` for an ``unmoved`` fit, ``"3.05 ± 0.02"``
         otherwise."""
         if math.isfinite(self.k_upper_95):
             return f"< {self.k_upper_95:.3g} (95 %)"
@@ -131,6 +132,8 @@ class ProfileFit:
             return f"> {self.k_lower_95:.3g} (95 %)"
         if "k_bound" in self.flags:
             return "not measured"
+        if "unmoved" in self.flags:
+            return f"{self.k:.{digits}g} (its start: not fitted)"
         return f"{self.k:.{digits}g} ± {self.k_std:.2g}"
 
     def row(self) -> dict:
