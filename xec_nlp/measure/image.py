@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -266,11 +266,9 @@ def _check_angles(fit, emap):
     within a quarter of the base width of each contact), the model's on its own curve.
     A fit that reads the contact region wrong (a reflection taken for the sphere, a
     misplaced glass line) makes a shape whose angle the edge contradicts."""
-    import dataclasses
     curve = fit.model_curve()
-    edge = fit.edge
-    model = dataclasses.replace(edge, points=curve, weights=np.ones(len(curve)),
-                                on_substrate=curve[:, 1] < 0.5 * emap.pixel_size)
+    model = replace(fit.edge, points=curve, weights=np.ones(len(curve)),
+                    on_substrate=curve[:, 1] < 0.5 * emap.pixel_size)
     for side, (sign, seen) in enumerate(zip((-1, 1), emap.contact_angles)):
         made = side_angle(model, sign, 1.5 * emap.pixel_size)[1]
         if math.isfinite(made) and math.isfinite(seen) and abs(made - seen) > ANGLE_DISAGREEMENT_DEG:

@@ -73,9 +73,8 @@ def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list
     glass = prof[:, :1] + np.array([SUBSTRATE_REACH, 0.0])
     prof = np.concatenate([glass, prof], axis=1)
     cap = CAP * edge.R0_guess
-    candidates = [(c, R0) for R0 in (edge.apex / np.maximum(prof[:, -1, 1], 1e-9),
-                                     np.full(len(nodes), edge.R0_guess))
-                  for c, R0 in enumerate(R0)]
+    scales = (edge.apex / np.maximum(prof[:, -1, 1], 1e-9), np.full(len(nodes), edge.R0_guess))
+    candidates = [(c, float(R0[c])) for R0 in scales for c in range(len(nodes))]
     # every node at both scales on every fourth point, then the best tenth on all of them
     rough = _scores(candidates, prof, folded[::4], ww[::4], cap)
     best = sorted(range(len(rough)), key=rough.__getitem__)[:max(KEEP, len(rough) // 10)]
