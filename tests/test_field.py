@@ -356,3 +356,24 @@ def test_a_rigid_ball_gives_a_lower_bound_of_k_not_a_liquid(library, model):
     assert any("rigid sphere's" in w for w in fit.warnings)
     assert not any("liquid" in w for w in fit.warnings)
 
+
+
+def test_a_sphere_cut_at_one_side_of_a_tilted_view_does_not_invert_it():
+    """The object phase had been told by the counts at the frame's two sides: with a
+    large sphere cut by the left border and the glass tilted, the air's count there and
+    the tilt made dark spheres on dark glass read as bright objects on dark air, and the
+    air between the spheres was fitted (k 5.55, w 1.99 for 5.02, 1.72)."""
+    from xec_nlp.measure import segment
+    px = 0.298
+    big, small = truth(5.92, 1.72), truth(5.02, 1.72)
+    img, _ = syn.render_field([(big, 29.89, -8.41), (small, 25.37, 117.18)], px, (400, 718),
+                              rng=201, tilt_deg=3.66, psf_px=1.51, noise=0.0246, gradient=0.062,
+                              dust=3, bits=16)
+    g = segment._skimage().filters.gaussian(segment.load_image(img), segment.SMOOTH_PX)
+    assert not segment.is_inverted(g, segment._skimage().filters.threshold_otsu(g))
+    view = xec_nlp.fit_field(img, px)
+    fitted = [s for s in view.spheres if s.fit is not None]
+    assert len(fitted) == 1 and not fitted[0].fit.flags
+    fit = fitted[0].fit
+    assert abs(fit.k / 5.02 - 1) < 0.1 and abs(fit.w - 1.72) < 0.02 and abs(fit.R0 / 25.37 - 1) < 0.01
+    assert any("left border" in (s.reason or "") for s in view.spheres)

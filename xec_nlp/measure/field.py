@@ -37,7 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .segment import _skimage, contour_points, fill_holes, phases, quarter_turns, sphere_level
+from .segment import (_skimage, consensus_line, contour_points, fill_holes, phases, quarter_turns,
+                      sphere_level)
 
 #: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
 #: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
@@ -151,34 +152,6 @@ def _envelope(glass):
     return top
 
 
-def _line_through(cols, tops, max_tilt, rng, trials=3000):
-    """The envelope's glass line by consensus (module docs, step 2): ``(slope, intercept)``."""
-    ok = np.isfinite(tops)
-    c, t = cols[ok], tops[ok]
-    if c.size < 10:
-        raise ValueError("no glass band along the bottom of the view")
-    i, j = rng.integers(c.size, size=(2, trials))
-    keep = np.abs(c[j] - c[i]) > 0.05 * c.size
-    i, j = i[keep], j[keep]
-    slope = (t[j] - t[i]) / (c[j] - c[i])
-    good = np.abs(slope) <= math.tan(max_tilt)
-    slope, icpt = slope[good], t[i][good] - slope[good] * c[i][good]
-    if slope.size == 0:
-        raise ValueError("no glass band along the bottom of the view")
-    score = np.zeros(slope.size)
-    for a in range(0, slope.size, 256):                  # (candidates, columns) in blocks
-        d = t[None, :] - (slope[a:a + 256, None] * c[None, :] + icpt[a:a + 256, None])
-        score[a:a + 256] = (np.abs(d) <= 2.0).sum(axis=1) - 2.0 * (d > 3.0).sum(axis=1)
-    best = int(np.argmax(score))
-    a, b = slope[best], icpt[best]
-    for tol in (2.0, 1.5):
-        inl = np.abs(t - (a * c + b)) <= tol
-        if inl.sum() < 2:
-            break
-        a, b = np.polyfit(c[inl], t[inl], 1)
-    return float(a), float(b)
-
-
 def _refined(outline, line, objects_cols, cols):
     """The line fitted to the sub-pixel glass outline away from every object, and its scatter."""
     a, b = line
@@ -228,8 +201,8 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     if bottom.max() < 0.5 * depth * cols:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
     glass = fill_holes(labels == np.argmax(bottom))
-    line = _line_through(np.arange(cols, dtype=float), _envelope(glass),
-                         math.radians(max_tilt_deg), np.random.default_rng(rng))
+    line = consensus_line(np.arange(cols, dtype=float), _envelope(glass),
+                          math.radians(max_tilt_deg), np.random.default_rng(rng))
     filled = fill_holes(mask)
     rr = np.arange(rows)[:, None]
     above = filled & (rr < (line[0] * np.arange(cols) + line[1])[None, :] - 2.0)

@@ -16,6 +16,8 @@ the outline means (glass, orientation, contact angles) is for
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 SMOOTH_PX = 1.0
@@ -149,25 +151,83 @@ def quarter_turns(img) -> int:
     return 1 if left_bulges else -1
 
 
+def consensus_line(cols, tops, max_tilt, rng, trials=3000, below_penalty=2.0):
+    """The straight line most of ``tops`` (a row per column, NaN where none) lie on, within
+    ``max_tilt`` [rad] of the rows: ``(slope, intercept)`` [rows per column, rows].  Random
+    pairs of columns propose lines, scored by the columns within 2 px of them less
+    ``below_penalty`` times those more than 3 px below; the best refined by least squares on its inliers.  (A
+    field's glass from the envelope of its glass band, :mod:`~xec_nlp.measure.field`;
+    the plain band of a view in :func:`is_inverted`.)"""
+    ok = np.isfinite(tops)
+    c, t = cols[ok], tops[ok]
+    if c.size < 10:
+        raise ValueError("no glass band along the bottom of the view")
+    i, j = rng.integers(c.size, size=(2, trials))
+    keep = np.abs(c[j] - c[i]) > 0.05 * c.size
+    i, j = i[keep], j[keep]
+    slope = (t[j] - t[i]) / (c[j] - c[i])
+    good = np.abs(slope) <= math.tan(max_tilt)
+    slope, icpt = slope[good], t[i][good] - slope[good] * c[i][good]
+    if slope.size == 0:
+        raise ValueError("no glass band along the bottom of the view")
+    score = np.zeros(slope.size)
+    for a in range(0, slope.size, 256):                  # (candidates, columns) in blocks
+        d = t[None, :] - (slope[a:a + 256, None] * c[None, :] + icpt[a:a + 256, None])
+        score[a:a + 256] = (np.abs(d) <= 2.0).sum(axis=1) - below_penalty * (d > 3.0).sum(axis=1)
+    best = int(np.argmax(score))
+    a, b = slope[best], icpt[best]
+    for tol in (2.0, 1.5):
+        inl = np.abs(t - (a * c + b)) <= tol
+        if inl.sum() < 2:
+            break
+        a, b = np.polyfit(c[inl], t[inl], 1)
+    return float(a), float(b)
+
+
+#: the plain band of :func:`is_inverted`: within this tilt [deg], on this share of columns
+PLAIN_TILT_DEG = 8.0
+PLAIN_SHARE = 0.1
+
+
 def is_inverted(g, threshold) -> bool:
     """Whether the object (glass and sphere) is the *bright* phase of a side view.
 
     The object phase is the one that bulges into the other: the sphere stands on (or
     hangs from) the glass, so counted column by column, the phase that holds the glass
-    band has more pixels where the sphere is.  Of the two phases met at the top and at the
-    bottom of the frame, the one whose count per column rises furthest above its count
-    at the frame's left and right ends (the plain bands) is the object.  (The top rows alone decided before: a sphere hanging under a dark
-    glass then read as a bright object on dark air.)  Where the frame shows no such
-    bands, a dark top is read as inverted, as before."""
+    band has more pixels where the sphere is.  The count per column of the phase met at
+    the top of the frame lies on a straight line where the band is plain (the glass,
+    tilted or not, :func:`consensus_line` on at least :data:`PLAIN_SHARE` of the
+    columns, one side of the frame among them: a sphere's flat top is not the glass);
+    where it departs from that line, it departs upwards if the top phase is the object.
+    With no such line (a view the sphere fills), the frame's left and right
+    ends are taken as the plain band, the phase whose count rises furthest above its count
+    there being the object; a sphere cut by a border and a tilted glass fooled that rule
+    (a field read as bright objects on dark air).  (The top rows alone decided before: a
+    sphere hanging under a dark glass then read as a bright object on dark air.)  Where
+    the frame shows no such bands, a dark top is read as inverted, as before."""
     bright = g > threshold
     top_bright = bool(np.median(bright[: max(2, g.shape[0] // 20)]) > 0.5)
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
     if top_bright == bottom_bright:
         return not top_bright
     count = (bright if top_bright else ~bright).sum(axis=0).astype(float)   # top phase
+    cols = np.arange(count.size, dtype=float)
+    try:    # the plain band: the straight line most columns' counts lie on (any tilt)
+        slope, icpt = consensus_line(cols, count, math.radians(PLAIN_TILT_DEG),
+                                     np.random.default_rng(0), below_penalty=0.0)
+    except ValueError:
+        slope = icpt = None
+    end = max(3, g.shape[1] // 12)              # the frame's sides
+    if slope is not None:
+        resid = count - (slope * cols + icpt)
+        on, off = np.abs(resid) <= 2.0, np.abs(resid) > 3.0
+        # the glass, not a sphere's flat top: on the line at one side of the frame at least
+        at_a_side = max(on[:end].mean(), on[-end:].mean()) > 0.5
+        if on.mean() >= PLAIN_SHARE and at_a_side and off.any():
+            return top_bright if resid[off].sum() > 0 else bottom_bright
     width = max(3, g.shape[1] // 50)
     smooth = np.convolve(count, np.ones(width) / width, mode="valid")
-    end = max(width, g.shape[1] // 12)              # the plain bands at the frame's sides
+    end = max(width, end)                           # the plain bands at the frame's sides
     ends = (float(np.median(count[:end])), float(np.median(count[-end:])))
     top_bulges = smooth.max() - max(ends) > min(ends) - smooth.min()
     return top_bright if top_bulges else bottom_bright
