@@ -377,3 +377,18 @@ def test_a_sphere_cut_at_one_side_of_a_tilted_view_does_not_invert_it():
     fit = fitted[0].fit
     assert abs(fit.k / 5.02 - 1) < 0.1 and abs(fit.w - 1.72) < 0.02 and abs(fit.R0 / 25.37 - 1) < 0.01
     assert any("left border" in (s.reason or "") for s in view.spheres)
+
+
+def test_spheres_cut_at_both_sides_of_a_field_do_not_invert_it():
+    """With spheres cut by both side borders the frame's sides show no plain band; the
+    glass between the spheres (two stretches on one line) tells the phases apart."""
+    from xec_nlp.measure import segment
+    spheres = [(truth(k, 1.8635), R0, x) for k, R0, x in
+               ((4.041, 34.1, 20.49), (4.128, 34.84, 153.65), (2.095, 17.69, 256.03),
+                (1.751, 14.78, 340.56))]
+    img, tr = syn.render_field(spheres, 0.1429, (633, 2400), rng=303, tilt_deg=0.457,
+                               psf_px=1.98, noise=0.0237, gradient=0.099, vignette=0.079,
+                               dust=2, bits=16)
+    assert [t["cut"] for t in tr] == ["left", None, None, "right"]
+    g = segment._skimage().filters.gaussian(segment.load_image(img), segment.SMOOTH_PX)
+    assert not segment.is_inverted(g, segment._skimage().filters.threshold_otsu(g))

@@ -184,6 +184,20 @@ def consensus_line(cols, tops, max_tilt, rng, trials=3000, below_penalty=2.0):
     return float(a), float(b)
 
 
+def _stretches(on, share=0.02):
+    """Runs of True in ``on`` at least ``share`` of its length long, runs closer than
+    that (a noisy column inside one stretch) taken as one."""
+    size = max(3.0, share * on.size)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    runs = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        if runs and a - runs[-1][1] < size:
+            runs[-1][1] = b
+        else:
+            runs.append([a, b])
+    return sum(b - a >= size for a, b in runs)
+
+
 #: the plain band of :func:`is_inverted`: within this tilt [deg], on this share of columns
 PLAIN_TILT_DEG = 8.0
 PLAIN_SHARE = 0.1
@@ -197,7 +211,8 @@ def is_inverted(g, threshold) -> bool:
     band has more pixels where the sphere is.  The count per column of the phase met at
     the top of the frame lies on a straight line where the band is plain (the glass,
     tilted or not, :func:`consensus_line` on at least :data:`PLAIN_SHARE` of the
-    columns, one side of the frame among them: a sphere's flat top is not the glass);
+    columns, one side of the frame among them or two stretches apart: a sphere's flat
+    top is not the glass);
     where it departs from that line, it departs upwards if the top phase is the object.
     With no such line (a view the sphere fills), the frame's left and right
     ends are taken as the plain band, the phase whose count rises furthest above its count
@@ -212,8 +227,10 @@ def is_inverted(g, threshold) -> bool:
         return not top_bright
     count = (bright if top_bright else ~bright).sum(axis=0).astype(float)   # top phase
     cols = np.arange(count.size, dtype=float)
+    # a column all of one phase is an object cut by the top or bottom border, no band
+    banded = np.where((count > 1) & (count < g.shape[0] - 1), count, np.nan)
     try:    # the plain band: the straight line most columns' counts lie on (any tilt)
-        slope, icpt = consensus_line(cols, count, math.radians(PLAIN_TILT_DEG),
+        slope, icpt = consensus_line(cols, banded, math.radians(PLAIN_TILT_DEG),
                                      np.random.default_rng(0), below_penalty=0.0)
     except ValueError:
         slope = icpt = None
@@ -221,9 +238,10 @@ def is_inverted(g, threshold) -> bool:
     if slope is not None:
         resid = count - (slope * cols + icpt)
         on, off = np.abs(resid) <= 2.0, np.abs(resid) > 3.0
-        # the glass, not a sphere's flat top: on the line at one side of the frame at least
+        # the glass, not a sphere's flat top: on the line at one side of the frame at
+        # least, or in two stretches apart (between spheres cut by both sides)
         at_a_side = max(on[:end].mean(), on[-end:].mean()) > 0.5
-        if on.mean() >= PLAIN_SHARE and at_a_side and off.any():
+        if on.mean() >= PLAIN_SHARE and (at_a_side or _stretches(on) >= 2) and off.any():
             return top_bright if resid[off].sum() > 0 else bottom_bright
     width = max(3, g.shape[1] // 50)
     smooth = np.convolve(count, np.ones(width) / width, mode="valid")
