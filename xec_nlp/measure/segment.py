@@ -210,16 +210,16 @@ def is_inverted(g, threshold) -> bool:
     hangs from) the glass, so counted column by column, the phase that holds the glass
     band has more pixels where the sphere is.  The count per column of the phase met at
     the top of the frame lies on a straight line where the band is plain (the glass,
-    tilted or not, :func:`consensus_line` on at least :data:`PLAIN_SHARE` of the
-    columns, one side of the frame among them or two stretches apart: a sphere's flat
-    top is not the glass);
-    where it departs from that line, it departs upwards if the top phase is the object.
-    With no such line (a view the sphere fills), the frame's left and right
-    ends are taken as the plain band, the phase whose count rises furthest above its count
-    there being the object; a sphere cut by a border and a tilted glass fooled that rule
-    (a field read as bright objects on dark air).  (The top rows alone decided before: a
-    sphere hanging under a dark glass then read as a bright object on dark air.)  Where
-    the frame shows no such bands, a dark top is read as inverted, as before."""
+    tilted or not: :func:`consensus_line` on at least :data:`PLAIN_SHARE` of the
+    columns, at one side of the frame or in two stretches apart, for a sphere's flat
+    top is not the glass); where the count departs from that line, it departs upwards
+    if the top phase is the object.  With no such line (a view the sphere fills), the
+    frame's left and right ends are taken as the plain band, the phase whose count
+    rises furthest above its count there being the object (alone, that rule was fooled
+    by a sphere cut by a border and a tilted glass: a field read as bright objects on
+    dark air).  (The top rows alone decided before: a sphere hanging under a dark glass
+    then read as a bright object on dark air.)  Where the frame shows no such bands, a
+    dark top is read as inverted, as before."""
     bright = g > threshold
     top_bright = bool(np.median(bright[: max(2, g.shape[0] // 20)]) > 0.5)
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
