@@ -148,6 +148,7 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     rows = fld.g.shape[0]
     a, b = fld.line
     sigma = (fld.noise_px if math.isfinite(fld.noise_px) else 0.5) * pixel_size
+    whole_view = image_warnings(img)
     for number, obj in enumerate(fld.objects, start=1):
         mid = 0.5 * (obj.columns[0] + obj.columns[1])
         x, y = fld.original_px(mid, fld.glass_row(mid))
@@ -161,7 +162,7 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
             offset = (mid * pixel_size, (rows - 1 - (a * mid + b)) * pixel_size)
             edge = level_on_line(pts[:, 0], pts[:, 1], math.atan(-a), offset, sigma)
             emap = edge_map(fld.g, pts, edge, fld.level, fld.levels, pixel_size, fld.inverted,
-                            image_warnings(img) + obj.warnings, rotation=fld.rotation,
+                            whole_view + obj.warnings, rotation=fld.rotation,
                             line_given=True)
             fit = fit_edge_map(emap, library, warm_start=_nearest(warm_start, (x, y)), **options)
         except ValueError as err:
