@@ -161,3 +161,28 @@ def test_a_fit_that_cannot_leave_its_start_is_no_measurement(library, model, mon
     pop = xec_nlp.fit_population([good, fit], 2000.0)
     alone = xec_nlp.fit_population([good], 2000.0)
     assert pop.gamma == pytest.approx(alone.gamma, rel=1e-12) and pop.w == pytest.approx(alone.w)
+
+
+def test_geometric_jacobian_matches_central_differences(model):
+    """The four geometric columns of the fit's Jacobian (log R0, axis, z0, tilt) are
+    analytic (distance gradient times the point's motion); checked against central
+    differences of the residuals on a tilted, shifted, noisy edge.  Points whose nearest
+    segment switches within the step (the fold at the axis, the contact corner) are
+    non-smooth and may differ: at most 2 % of them."""
+    from xec_nlp.measure import objective
+    sol = model.solve(3.0, 1.8, b=9.0)
+    x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.05, rng=3)
+    pts = np.column_stack([x + 0.7, z + 0.1])
+    sq_w = np.random.default_rng(1).uniform(0.5, 1.5, len(pts))
+    theta = np.array([np.log(3.0), 1.8, np.log(25.3), 0.6, 0.05, 0.01])
+    G = objective.geometric_jacobian(pts, sq_w, theta, sol.profile)
+    for j in range(2, 6):
+        h = 1e-5 * (25.0 if j in (3, 4) else 1.0)
+        up, down = theta.copy(), theta.copy()
+        up[j] += h
+        down[j] -= h
+        fd = (objective.residuals(pts, sq_w, up, sol.profile)[0]
+              - objective.residuals(pts, sq_w, down, sol.profile)[0]) / (2 * h)
+        close = np.abs(fd - G[:, j - 2]) <= 1e-5 * np.max(np.abs(fd))
+        assert close.mean() > 0.98, (objective.PARAMS[j], close.mean())
+        assert np.max(np.abs(G[:, j - 2])) <= 1.01 * np.max(np.abs(fd))

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.params import real_number
+from ..model.params import positive
 from ..solve.xec_model import XECModel
 from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
@@ -139,8 +139,8 @@ class ProfileFit:
     def row(self) -> dict:
         """A flat dict for a CSV row."""
         out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95,
-               "k_lower_95": self.k_lower_95, "w": self.w,
-               "w_std": self.w_std, "R0": self.R0, "R0_std": self.R0_std,
+               "k_lower_95": self.k_lower_95, "w": self.w, "w_std": self.w_std, "R0": self.R0,
+               "R0_std": self.R0_std,
                "residual_rms": self.residual_rms, "noise": self.noise, "misfit": self.misfit,
                "n_points": self.n_points, "dropped_fraction": self.dropped_fraction,
                "flags": " ".join(self.flags), "success": self.success, "message": self.message,
@@ -148,14 +148,6 @@ class ProfileFit:
         if self.physical:
             out.update(self.physical)
         return out
-
-
-def positive(name, value, what) -> float:
-    """``value`` as a float when it is a finite real number > 0, else a ValueError naming it."""
-    value = real_number(name, value)
-    if not value > 0:
-        raise ValueError(f"{name} = {value:g} must be > 0 ({what})")
-    return value
 
 
 @dataclass
@@ -166,6 +158,7 @@ class _Attempt:
     iterations: int
     distances: np.ndarray            # |d| of every point [input unit]
     start: tuple
+    objective: Objective | None      # of the last minimisation (its solves, its last Jacobian)
 
 
 def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _Attempt:
@@ -177,7 +170,7 @@ def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _
     keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
     if last is not None:                # a warm start is close: its own 6 sigma at once
         keep &= d <= 6.0 * max(1.4826 * float(np.median(d)), edge.clean_noise)
-    total = 0
+    total, obj = 0, None
     for _ in range(4):
         if keep.sum() < 10:
             break
@@ -193,7 +186,7 @@ def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _
         keep = near
         if changed <= 0.002 * len(keep):       # a point or two at the 6 sigma line: settled
             break
-    return _Attempt(theta, keep, sol, total, d, start)
+    return _Attempt(theta, keep, sol, total, d, start, obj)
 
 
 def _capped_cost(attempt, weights, cap):
@@ -322,6 +315,8 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
                 best = other
     theta, keep, sol = best.theta, best.keep, best.solution
     obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
+    if np.array_equal(getattr(best.objective, "jacobian_at", None), theta):
+        obj.cache.update(best.objective.cache)      # its last Jacobian was taken here
     obj.last = sol
     obj.seed(theta, sol)
     r, sol, s, side = obj(theta)

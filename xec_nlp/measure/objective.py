@@ -26,12 +26,14 @@ def extended(profile, reach=SUBSTRATE_REACH):
     return np.vstack([[profile[0, 0] + reach, 0.0], profile])
 
 
-def project(points: np.ndarray, polyline: np.ndarray):
+def project(points: np.ndarray, polyline: np.ndarray, gradient=False):
     """Signed distance of each point ``(N, 2)`` to a polyline ``(M, 2)`` and
     the arclength of its foot point.  The sign is positive on the right of the
     direction of travel: outside (in the air) for a curve that runs along the
     glass to the contact line and up the profile to the apex.  N x M matrix
-    products, no ``(N, M, 2)`` temporaries."""
+    products, no ``(N, M, 2)`` temporaries.  ``gradient``: also the signed
+    distance's gradient with respect to each point ``(N, 2)``, a unit vector (from
+    the foot point to the point, the curve's right normal for a point on it)."""
     a, ab = polyline[:-1], np.diff(polyline, axis=0)
     ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
     dot = points @ ab.T - np.sum(a * ab, axis=1)
@@ -47,7 +49,13 @@ def project(points: np.ndarray, polyline: np.ndarray):
     dist = np.sqrt(np.maximum(d2[rows, j], 0.0))
     seg_len = np.sqrt(ab2)
     s = np.concatenate([[0.0], np.cumsum(seg_len)])[j] + tj * seg_len[j]
-    return np.where(cross > 0, -dist, dist), s
+    sign = np.where(cross > 0, -1.0, 1.0)
+    if not gradient:
+        return sign * dist, s
+    normal = np.column_stack([ab[j, 1], -ab[j, 0]]) / seg_len[j][:, None]
+    tiny = dist <= 1e-12 * max(float(np.max(np.abs(polyline))), 1e-300)
+    grad = np.where(tiny[:, None], normal, sign[:, None] * rel / np.where(tiny, 1.0, dist)[:, None])
+    return sign * dist, s, grad
 
 
 def curve_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
@@ -71,6 +79,24 @@ def residuals(points, sq_weights, theta, profile):
     folded = np.column_stack([np.abs(p[:, 0]), p[:, 1]]) / R0
     d, s = project(folded, extended(profile))
     return sq_weights * d * R0, s, np.sign(p[:, 0])
+
+
+def geometric_jacobian(points, sq_weights, theta, profile):
+    """Derivatives of :func:`residuals` with respect to ``log R0, axis, z0, tilt``
+    ``(N, 4)``, analytic: the signed distance's gradient (:func:`project`) times how the
+    model-frame point moves (its solve is not needed: the curve is the same)."""
+    R0 = math.exp(theta[2])
+    c, s = math.cos(theta[5]), math.sin(theta[5])
+    q = to_model_frame(points, theta)
+    side = np.where(q[:, 0] < 0, -1.0, 1.0)
+    u = np.column_stack([side * q[:, 0], q[:, 1]])
+    d, _, grad = project(u / R0, extended(profile), gradient=True)
+    gx, gz = side * grad[:, 0], grad[:, 1]            # the gradient in q, through the fold
+    cols = [R0 * d - np.sum(grad * u, axis=1),         # log R0: r = R0 d(u / R0)
+            -c * gx + s * gz,                          # axis: q moves by (-c, s)
+            -s * gx - c * gz,                          # z0: by (-s, -c)
+            q[:, 1] * gx - q[:, 0] * gz]               # tilt: by (q_z, -q_x)
+    return sq_weights[:, None] * np.column_stack(cols)
 
 
 class Objective:
@@ -111,43 +137,50 @@ MAX_STEP = np.array([1.0, 0.2])   # largest LM step in log k and log R0
 #: a step smaller than this fraction of every free parameter's least-squares sigma ends
 #: the minimisation (the last steps of a converged fit only chase the solves' noise)
 STEP_TOL = 0.02
-STEPS = np.array([1e-3, 1e-4, 1e-5, 1e-5, 1e-5, 1e-5])   # FD steps (lengths relative to R0)
+STEPS = np.array([1e-3, 1e-4])   # forward-difference steps in log k and w
 
 
 def jacobian(obj, theta, r, free=None):
-    """Finite-difference Jacobian of the residuals (forward in log k and w, which need a
-    solve each; central in the four geometric parameters); columns of parameters not
-    ``free`` are left 0."""
-    R0 = math.exp(theta[2])
+    """Jacobian of the residuals: forward differences in log k and w (a solve each),
+    :func:`geometric_jacobian` in the four geometric parameters; columns of parameters
+    not ``free`` are left 0."""
+    obj.jacobian_at = np.array(theta, dtype=float)
     J = np.zeros((r.size, 6))
-    for j in range(6):
-        if free is not None and not free[j]:
-            continue
-        h = STEPS[j] * (R0 if j in (3, 4) else 1.0)
-        if j < 2:   # needs a solve: forward difference
+    for j in range(2):
+        if free is None or free[j]:
             th = theta.copy()
-            th[j] += h
-            J[:, j] = (obj(th)[0] - r) / h
-        else:       # geometry only: central difference
-            tp, tm = theta.copy(), theta.copy()
-            tp[j] += h
-            tm[j] -= h
-            J[:, j] = (obj(tp)[0] - obj(tm)[0]) / (2 * h)
+            th[j] += STEPS[j]
+            J[:, j] = (obj(th)[0] - r) / STEPS[j]
+    if free is None or np.any(free[2:]):
+        sol = obj.solution(theta[0], theta[1])
+        J[:, 2:] = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile)
+        if free is not None:
+            J[:, 2:] *= free[2:]
     return J
 
 
 def levenberg_marquardt(obj, theta, max_iter, free=None):
     """Minimise ``|r(theta)|^2`` from ``theta``; ``free``: a boolean mask of the
-    parameters that move (default all).  Returns ``theta, r, solution, J, iterations``."""
+    parameters that move (default all).  Returns ``theta, r, solution, J, iterations``
+    (``J``: the last Jacobian, computed at ``obj.jacobian_at``: the returned ``theta``, or
+    the one before the last accepted step).
+
+    Ends when a step gains less than 1e-8 of the cost, when an accepted step or, once a
+    step was accepted, the Gauss-Newton step is smaller than :data:`STEP_TOL` of every
+    free parameter's sigma (the minimum is reached: further trials would only chase the
+    solves' noise), or when ten ever more damped trials all fail."""
     free = np.ones(len(theta), dtype=bool) if free is None else np.asarray(free, dtype=bool)
     r, sol, *_ = obj(theta)
-    lam, it, J = 1e-3, 0, None
+    lam, it, J, moved = 1e-3, 0, None, False
     for it in range(1, max_iter + 1):
         J = jacobian(obj, theta, r, free)
         Jf = J[:, free]
         g, A = Jf.T @ r, Jf.T @ Jf
         # the parameters' plain least-squares sigmas, the yardstick of a step too small to matter
-        sigma = np.sqrt(np.abs(np.diag(np.linalg.pinv(A))) * (r @ r) / max(len(r) - free.sum(), 1))
+        pinv = np.linalg.pinv(A)
+        sigma = np.sqrt(np.abs(np.diag(pinv)) * (r @ r) / max(len(r) - free.sum(), 1))
+        if moved and np.all(np.abs(pinv @ g) <= STEP_TOL * sigma):
+            break
         improved, small = False, False
         for _ in range(10):
             delta = np.zeros(len(theta))
@@ -159,7 +192,7 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
             if sol_new.success and r_new @ r_new < r @ r:
                 gain = (r @ r - r_new @ r_new) / max(r @ r, 1e-300)
                 small = bool(np.all(np.abs((trial - theta)[free]) <= STEP_TOL * sigma))
-                theta, r, sol, improved = trial, r_new, sol_new, True
+                theta, r, sol, improved, moved = trial, r_new, sol_new, True, True
                 lam = max(lam / 4, 1e-9)
                 break
             lam *= 6

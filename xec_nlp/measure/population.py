@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fit import ProfileFit, positive
+from ..model.params import positive
+from .fit import ProfileFit
 
 
 @dataclass

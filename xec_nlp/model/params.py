@@ -50,6 +50,15 @@ def real_number(name: str, value, allow_inf: bool = False) -> float:
     return value
 
 
+def positive(name, value, what) -> float:
+    """``value`` as a float when it is a finite real number > 0, else a ValueError naming it
+    and saying ``what`` it is."""
+    value = real_number(name, value)
+    if not value > 0:
+        raise ValueError(f"{name} = {value:g} must be > 0 ({what})")
+    return value
+
+
 
 def whole_number(name: str, value, minimum: int, maximum: int | None = None, why: str = "") -> int:
     """``value`` as an int when it is a whole number in ``[minimum, maximum]`` (10.0 is
