@@ -103,8 +103,11 @@ class Field:
     shape : tuple
         Rows and columns of the turned frame (``g`` may be dropped to save memory).
     first_phases : tuple or None
-        ``(quarter turns, segment.phases output)`` of the view before a half turn (the
-        segmentation a single-sphere fit of the same image reuses).
+        ``(quarter turns, segment.phases output, traced)`` of the view before a half turn
+        (the segmentation a single-sphere fit of the same image reuses); ``traced`` is
+        ``(object mask, outline level, object grey, outline)`` when the glass component is
+        the largest dark one (then :func:`~xec_nlp.measure.segment.segment` would trace
+        the same), else None.
     """
 
     g: np.ndarray
@@ -188,9 +191,10 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     view = np.rot90(img, turns) if turns else img
     seen = phases(view, inverted)
     g, mask, inv, needle, air, dark = seen
-    first = (turns, seen)
+    first = (turns, seen, None)
     depth = max(2, mask.shape[0] // 100)
-    if mask[:depth].mean() > mask[-depth:].mean():        # the glass along the top
+    half_turned = mask[:depth].mean() > mask[-depth:].mean()     # the glass along the top
+    if half_turned:
         turns = (turns + 2) % 4
         view = np.rot90(img, turns)
         g, mask, inv, needle, air, dark = phases(view, inv)
@@ -209,6 +213,10 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     objects, specks = _objects(above, line, glass)
     level, dark = sphere_level(g, glass, air, dark)
     outline = contour_points(g, glass, level)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    if not half_turned and np.argmax(sizes) == np.argmax(bottom):
+        first = (turns, seen, (glass, level, dark, outline))
     line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)

@@ -109,8 +109,9 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
 
     A glass along the left or right border is turned to the bottom first
     (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
-    ``_phases``: ``(turns, phases)`` of this image computed already (by
-    :func:`~xec_nlp.measure.field.read_field`), not to segment it twice.
+    ``_phases``: ``(turns, phases, traced)`` of this image computed already (by
+    :func:`~xec_nlp.measure.field.read_field`, ``Field.first_phases``), not to segment
+    and trace it twice.
     """
     _positive_length("pixel_size", pixel_size)
     pixel_size = float(pixel_size)
@@ -118,14 +119,19 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     turns = quarter_turns(img) if _phases is None else _phases[0]
     img = np.rot90(img, turns) if turns else img
     warnings = image_warnings(img)
-    g, obj, level, inv, needle, air_level, dark_level = segment(
-        img, inverted, None if _phases is None else _phases[1])
+    known, traced = (None, None) if _phases is None else _phases[1:]
+    if traced is None:
+        g, obj, level, inv, needle, air_level, dark_level = segment(img, inverted, known)
+    else:
+        g, _, inv, needle, air_level, _ = known
+        obj, level, dark_level, outline = traced
     if air_level - dark_level < 0.15 * air_level:
         warnings.append("low contrast between object and air")
     if turns:
         warnings.append(f"the glass runs along the {'left' if turns == 1 else 'right'} border: "
                         "the view is turned by 90 degrees to bring it to the bottom")
-    pts = frame_points(contour_points(g, obj, level), img.shape[0], pixel_size)
+    pts = frame_points(contour_points(g, obj, level) if traced is None else outline,
+                       img.shape[0], pixel_size)
     if obj[0].any() and not needle:
         warnings.append(f"the object is clipped by the top border over {int(obj[0].sum())} px: "
                         "fitted on the edge that is seen")
