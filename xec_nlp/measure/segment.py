@@ -90,11 +90,12 @@ def _background(img, air, degree=2, samples=20000, rng=0):
     r, c = rows[pick] / img.shape[0], cols[pick] / img.shape[1]
     terms = [r**i * c**j for i in range(degree + 1) for j in range(degree + 1 - i)]
     coef, *_ = np.linalg.lstsq(np.column_stack(terms), img[rows[pick], cols[pick]], rcond=None)
-    R, C = np.mgrid[0:img.shape[0], 0:img.shape[1]]
-    R, C = R / img.shape[0], C / img.shape[1]
-    surf = sum(k * R**i * C**j for k, (i, j) in zip(
-        coef, [(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]))
-    return np.maximum(surf, 0.05 * max(float(np.median(img[air])), 1e-3))
+    # sum of coef r^i c^j over the grid, as (rows, degree + 1) @ (degree + 1, cols) products
+    powers = np.zeros((degree + 1, degree + 1))
+    powers[tuple(np.array([(i, j) for i in range(degree + 1) for j in range(degree + 1 - i)]).T)] = coef
+    R = (np.arange(img.shape[0]) / img.shape[0])[:, None] ** np.arange(degree + 1)
+    C = (np.arange(img.shape[1]) / img.shape[1])[:, None] ** np.arange(degree + 1)
+    return np.maximum(R @ powers @ C.T, 0.05 * max(float(np.median(img[air])), 1e-3))
 
 
 def _cut_needle(mask):
