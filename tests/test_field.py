@@ -128,6 +128,18 @@ def test_touching_and_floating_objects_are_refused_in_their_rows(library, model)
     assert len(fitted) == 1 and within(fitted[0].fit, K_PA * 15e-6 / GAMMA, W / GAMMA, 15)
 
 
+def test_a_sphere_whose_foot_is_below_the_frame_is_cut_by_the_bottom_border(library, model):
+    """A tilted glass that leaves the frame through its bottom border: the sphere standing
+    there has its contact out of the frame, and says so (it had read as "not standing on
+    the glass"); the whole one on the glass in the frame fits."""
+    from xec_nlp.measure.field_fit import fit_field
+    spheres = layout((20,), (), None) + layout((15,), (), 470.0)
+    img, _ = syn.render_field(spheres, 0.4, (240, 1250), rng=4, tilt_deg=-4.0, glass_row=0.85)
+    whole, cut = fit_field(img, 0.4, library, model=model).spheres
+    assert cut.fit is None and "cut by the bottom border" in cut.reason, cut.reason
+    assert within(whole.fit, K_PA * 20e-6 / GAMMA, W / GAMMA, 20)
+
+
 # the issue's table: views whose fits had gone wrong
 def test_two_whole_spheres_of_two_materials(library, model):
     from xec_nlp.measure.field_fit import fit_field

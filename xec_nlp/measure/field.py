@@ -17,12 +17,13 @@ here the frame is read as a whole:
    the noise of the frame's edge).
 3. *Objects.*  The dark phase more than 2 px above the line falls apart into one
    piece per object.  Pieces lower than :data:`SPECK_HEIGHT_PX` (or 5 % of the
-   tallest) are dust, and their outline is left out of every sphere's edge.  Each other piece is an object: *cut* when it reaches the left or
-   right border (or the top one over more than half its width), *touching a
-   neighbour* when its outline has two tops or its foot meets the next object's,
-   *not on the glass* when its lowest point is more than 4 px above the line; these
-   are reported, never fitted.  A top clipped over less than half the object's width
-   is fitted on the edge that is seen, with a warning.
+   tallest) are dust, and their outline is left out of every sphere's edge.  Each
+   other piece is an object: *cut* when it reaches the left or right border, the
+   bottom one (the glass runs out of the frame under it) or the top one over more than
+   half its width, *touching a neighbour* when its outline has two tops or its foot
+   meets the next object's, *not on the glass* when its lowest point is more than 4 px
+   above the line; these are reported, never fitted.  A top clipped over less than
+   half the object's width is fitted on the edge that is seen, with a warning.
 4. *Each sphere's edge* is the frame's outline between the midpoints to its
    neighbours (at most its own width beyond its foot), levelled on the frame's line
    (:func:`~xec_nlp.measure.edges.level_on_line`).
@@ -261,6 +262,9 @@ def _objects(above, line, glass):
         chord = int((rr == 0).sum())
         if c0 <= 1 or c1 >= cols - 2:
             obj.refusal = f"cut by the {'left' if c0 <= 1 else 'right'} border of the view: not whole"
+        elif rr.max() >= rows - 2:
+            obj.refusal = ("cut by the bottom border of the view: where it meets the glass is "
+                           "out of the frame")
         elif chord > 0.5 * (c1 - c0 + 1):
             obj.refusal = (f"cut by the top border over {chord} px of its {c1 - c0 + 1} px width: "
                            "too little of it is seen")
