@@ -328,6 +328,18 @@ def test_a_stack_gives_one_row_per_frame_and_sphere_in_order(library, tmp_path):
         assert (out / name).stat().st_size > 1000
 
 
+def test_a_sphere_starts_only_from_a_fit_near_it_in_the_last_frame():
+    """Warm starts in a stack: from the previous frame's sphere nearest to this one, and
+    only if it lies within its own radius; a sphere that came into view far from every
+    fitted one starts from the library (it had started from its neighbour's fit)."""
+    from xec_nlp.measure.field_fit import FieldFit, SphereResult, _nearest
+    fit = type("Fit", (), {"R0": 10.0})()               # 10 um at 0.2 um/px: 50 px
+    previous = FieldFit([SphereResult(1, 100.0, 50.0, fit)], 0.2)
+    assert _nearest(previous, (130.0, 52.0)) is fit
+    assert _nearest(previous, (400.0, 50.0)) is None
+    assert _nearest(previous, None) is fit                # a single view: its one sphere
+
+
 def test_a_stack_cut_off_mid_frame_resumes_from_the_frames_it_lacks(library, tmp_path):
     from xec_nlp.measure.batch import fit_files
     path = str(tmp_path / "lapse.tif")

@@ -111,7 +111,7 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         As for :func:`~xec_nlp.measure.image.fit_image`.
     warm_start : FieldFit, optional
         The fit of the previous frame of a stack: each sphere starts from the fit of
-        the sphere nearest to it there.
+        the sphere nearest to it there (within that one's radius; else from the library).
 
     Returns
     -------
@@ -174,7 +174,9 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
 
 
 def _nearest(previous: FieldFit | None, at):
-    """The fit of ``previous`` nearest to ``at`` (x, y) [px] (any, for a single view)."""
+    """The fit of ``previous`` nearest to ``at`` (x, y) [px] (any, for a single view), if
+    its axis lies within its own radius R0 of ``at``: farther, it is another sphere (one
+    that came into view, say), whose fit is no start for this one."""
     if previous is None:
         return None
     fitted = [s for s in previous.spheres if s.fit is not None]
@@ -183,4 +185,5 @@ def _nearest(previous: FieldFit | None, at):
     if at is None:
         return fitted[0].fit if len(fitted) == 1 else None
     best = min(fitted, key=lambda s: math.hypot(s.x_px - at[0], s.y_px - at[1]))
-    return best.fit
+    far = math.hypot(best.x_px - at[0], best.y_px - at[1]) > best.fit.R0 / previous.pixel_size
+    return None if far else best.fit
