@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.measure import fit as fitting_fit, library as fitting_lib, synthetic as syn
+from xec_nlp.measure import attempt, fit as fitting_fit, library as fitting_lib, synthetic as syn
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +152,7 @@ def test_a_fit_that_cannot_leave_its_start_is_no_measurement(library, model, mon
         r, sol, *_ = obj(theta)
         return theta, r, sol, None, 1
 
-    monkeypatch.setattr(fitting_fit, "levenberg_marquardt", stuck)
+    monkeypatch.setattr(attempt, "levenberg_marquardt", stuck)
     fit = fitting_fit.fit_profile(x, z, library, model=model)
     assert "unmoved" in fit.flags and not fit.success
     assert np.isnan(fit.k_std) and np.isnan(fit.w_std)
@@ -161,6 +161,28 @@ def test_a_fit_that_cannot_leave_its_start_is_no_measurement(library, model, mon
     pop = xec_nlp.fit_population([good, fit], 2000.0)
     alone = xec_nlp.fit_population([good], 2000.0)
     assert pop.gamma == pytest.approx(alone.gamma, rel=1e-12) and pop.w == pytest.approx(alone.w)
+
+
+def test_a_misfit_crawling_near_its_start_is_unmoved_and_a_good_fit_there_is_a_fit(
+        library, model, monkeypatch):
+    """On a steel ball's photo the steps crawled 0.001 in log k and 1e-4 in w from the
+    library's corner: that is no measurement either.  A fit that explains its edge and
+    ends near its start (a start at the answer) is a fit."""
+    sol = model.solve(3.0, 1.8, b=library.b_over_k * 3.0)
+    x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=7)
+    good = fitting_fit.fit_profile(x, z, library, model=model)
+    again = fitting_fit.fit_profile(x, z, library, model=model, warm_start=good)
+    assert again.success and "unmoved" not in again.flags and np.isfinite(again.k_std)
+    assert abs(np.log(again.k / good.k)) < 0.01 and abs(again.w - good.w) < 1e-3
+
+    def crawl(obj, theta, max_iter, free=None):
+        moved = theta + np.array([1e-3, 1e-4, 0, 0, 0, 0])
+        r, sol, *_ = obj(moved)
+        return moved, r, sol, None, 20
+
+    monkeypatch.setattr(attempt, "levenberg_marquardt", crawl)
+    fit = fitting_fit.fit_profile(x, z, library, model=model)
+    assert "misfit" in fit.flags and "unmoved" in fit.flags and not fit.success
 
 
 def test_geometric_jacobian_matches_central_differences(model):

@@ -33,16 +33,12 @@ from ..model.params import positive
 from ..solve.xec_model import XECModel
 from .edges import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
-from .objective import W_RANGE, Objective, jacobian, levenberg_marquardt, residuals
+from .attempt import (DROP_LIMIT, K_LIQUID, MISFIT_LIMIT, capped_cost, fit_from, misfit_of,
+                      on_library_edge, predicted, troubles, unmoved_fit)
+from .objective import W_RANGE, Objective, jacobian
 from .start import library_starts
 from .uncertainty import K_BOUND_RANGE, covariance, k_lower_bound, k_upper_bound
 
-#: more than this share of points dropped as outliers is said, and other starts are tried
-DROP_LIMIT = 0.03
-#: residuals more than this many times the clean noise are a misfit (said, and widened by)
-MISFIT_LIMIT = 1.5
-#: below this k the shape is a liquid's within any edge's noise: k is a bound
-K_LIQUID = 1e-2
 
 
 @dataclass
@@ -91,7 +87,7 @@ class ProfileFit:
     k_upper_95: float = math.nan
     k_lower_95: float = math.nan
     #: short names of what to check: ``misfit``, ``dropped``, ``library_edge``, ``k_bound``,
-    #: ``w_bound``, ``unmoved`` (no step from the start helped: then ``success`` is False and
+    #: ``w_bound``, ``unmoved`` (a misfit that did not leave its start: then ``success`` is False and
     #: ``k_std``, ``w_std`` are NaN), ``angle`` (each explained in ``warnings``)
     flags: list = field(default_factory=list)
     #: which frame of a stack (``""`` for a single image) and which object of its field
@@ -150,99 +146,6 @@ class ProfileFit:
         return out
 
 
-@dataclass
-class _Attempt:
-    theta: np.ndarray
-    keep: np.ndarray
-    solution: object
-    iterations: int
-    distances: np.ndarray            # |d| of every point [input unit]
-    start: tuple
-    objective: Objective | None      # of the last minimisation (its solves, its last Jacobian)
-
-
-def _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> _Attempt:
-    """Levenberg–Marquardt from one start, dropping points beyond 6 sigma (module docs)."""
-    k0, w0, R00 = start
-    theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0])
-    sol = model.solve(k0, w0, b=b_over_k * k0, warm_start=last, raise_on_failure=False)
-    d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
-    keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
-    if last is not None:                # a warm start is close: its own 6 sigma at once
-        keep &= d <= 6.0 * max(1.4826 * float(np.median(d)), edge.clean_noise)
-    total, obj = 0, None
-    for _ in range(4):
-        if keep.sum() < 10:
-            break
-        obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
-        obj.last = sol if sol.success else last
-        obj.seed(theta, sol)
-        theta, _, sol, _, it = levenberg_marquardt(obj, theta, max_iter)
-        total += it
-        d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
-        sigma = 1.4826 * float(np.median(d[keep]))     # median |d| = 0.6745 sigma
-        near = d <= 6.0 * max(sigma, 1e-12)
-        changed = int(np.sum(near != keep))
-        keep = near
-        if changed <= 0.002 * len(keep):       # a point or two at the 6 sigma line: settled
-            break
-    return _Attempt(theta, keep, sol, total, d, start, obj)
-
-
-def _capped_cost(attempt, weights, cap):
-    """Length-weighted squared distances of *all* points, each capped at ``cap``."""
-    if not attempt.solution.success:
-        return math.inf
-    return float(np.sum(weights * np.minimum(attempt.distances, cap) ** 2))
-
-
-def _on_library_edge(library, k, w, theta, start):
-    """Whether a fit ends outside the library's rectangle, on its boundary (where a start
-    that could not move stays), or where it started: the start was all it had."""
-    if k < K_LIQUID:
-        return False                   # the liquid limit, reported as a bound instead
-    ks, ws = library.ks, library.ws
-    return (not library.contains(k, w) or k >= 0.99 * ks.max() or k <= 1.01 * ks.min()
-            or w <= 1.01 * ws.min() or _unmoved(theta, start))
-
-
-def _unmoved(theta, start):
-    """Whether ``(log k, w)`` ended where the start put them: no step lowered the misfit."""
-    return abs(theta[0] - math.log(start[0])) < 1e-6 and abs(theta[1] - start[1]) < 1e-6
-
-
-def _predicted(previous):
-    """The start after ``previous`` (a stack's last frame): its ``(k, w, R0)``, moved on
-    by the change it made from its own warm start (a secant step, as in continuation;
-    a time-lapse changes smoothly from frame to frame)."""
-    log_k, w, log_R0 = math.log(previous.k), previous.w, math.log(previous.R0)
-    if previous.step is not None:
-        log_k, w, log_R0 = np.array([log_k, w, log_R0]) + previous.step
-    return math.exp(log_k), float(min(max(w, W_RANGE[0]), W_RANGE[1])), math.exp(log_R0)
-
-
-def _misfit(distances, weights, noise):
-    """rms distance of *all* points, each capped at 6 noise (a stray counts, but as one
-    point of the edge far off, not as its distance), over the clean noise."""
-    if not noise > 0:
-        return math.nan
-    d = np.minimum(distances, 6.0 * noise)
-    return float(math.sqrt(np.sum(weights * d * d) / np.sum(weights)) / noise)
-
-
-def _troubles(attempt, weights, noise, library):
-    """Why a fit from one start is doubtful (empty when it is not)."""
-    out = []
-    if 1.0 - attempt.keep.mean() > DROP_LIMIT:
-        out.append("dropped")
-    if _misfit(attempt.distances, weights, noise) > MISFIT_LIMIT:
-        out.append("misfit")
-    if _on_library_edge(library, math.exp(attempt.theta[0]), attempt.theta[1], attempt.theta,
-                        attempt.start):
-        out.append("library_edge")
-    return out
-
-
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
                 z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None,
                 edge_position=0.0, warm_start=None, noise_floor=0.0) -> ProfileFit:
@@ -296,22 +199,22 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     noise = max(edge.clean_noise, float(noise_floor))
     b_over_k = library.b_over_k
     if warm_start is not None:
-        first = _predicted(warm_start)
-        best = _fit_from(model, b_over_k, edge, pts, sq_w, first, max_iter, warm_start.solution)
+        first = predicted(warm_start)
+        best = fit_from(model, b_over_k, edge, pts, sq_w, first, max_iter, warm_start.solution)
         others = 2
     else:
         starts = library_starts(edge, library, sq_w)
-        best = _fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter)
+        best = fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter)
         others = None
     cap = max(6.0 * noise, 0.01 * edge.R0_guess)
     tried = 1
-    if _troubles(best, weights, noise, library):
+    if troubles(best, weights, noise, library):
         if others is not None:             # a warm start that went wrong: the library's best
             starts = [None] + library_starts(edge, library, sq_w, others)
         for start in starts[1:]:
-            other = _fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter)
+            other = fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter)
             tried += 1
-            if _capped_cost(other, weights, cap) < _capped_cost(best, weights, cap):
+            if capped_cost(other, weights, cap) < capped_cost(best, weights, cap):
                 best = other
     theta, keep, sol = best.theta, best.keep, best.solution
     obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
@@ -324,7 +227,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     kept_w = weights[keep]
     rms = float(math.sqrt(np.sum(kept_w * (r / sq_w[keep]) ** 2) / np.sum(kept_w)))
     rms_all = float(math.sqrt(np.sum(weights * best.distances**2) / np.sum(weights)))
-    misfit = _misfit(best.distances, weights, noise)
+    misfit = misfit_of(best.distances, weights, noise)
     cov = covariance(J, r, side, s, sq_w[keep], edge.on_substrate[keep], edge_position, misfit)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     k, w, R0 = math.exp(theta[0]), float(theta[1]), math.exp(theta[2])
@@ -337,17 +240,18 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
                         f"points {rms_all:.3g}): strays, dirt, or a shape the model does not make")
     if tried > 1:
         notes.append(f"{tried} library starts tried, the best kept")
-    if _on_library_edge(library, k, w, theta, best.start):
+    if on_library_edge(library, k, w, theta, best.start, misfit):
         flags.append("library_edge")
         notes.append(f"on or outside the library's edge ({library.describe()}): the fit is not "
                      f"bounded by it, but check the start; library start k={best.start[0]:g}, "
                      f"w={best.start[1]:g}")
-    unmoved = _unmoved(theta, best.start)
+    unmoved = unmoved_fit(theta, best.start, misfit)
     if unmoved:
         flags.append("unmoved")
-        warnings.append(f"no step from the start (k = {best.start[0]:.4g}, w = {best.start[1]:.4g}) "
-                        "lowered the misfit: k and w are that start's, not a measurement (no error "
-                        "bars; a shape the model does not make, such as a rigid ball's point contact)")
+        warnings.append(f"the fit did not leave its start (k = {best.start[0]:.4g}, w = "
+                        f"{best.start[1]:.4g}) and misses the edge: k and w are that start's, not a "
+                        "measurement (no error bars; a shape the model does not make, such as a "
+                        "rigid ball's point contact)")
     if math.isfinite(misfit) and misfit > MISFIT_LIMIT:
         flags.append("misfit")
         warnings.append(f"the model misses the edge: its rms distance to all points is "
