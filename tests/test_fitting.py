@@ -208,3 +208,22 @@ def test_geometric_jacobian_matches_central_differences(model):
         close = np.abs(fd - G[:, j - 2]) <= 1e-5 * np.max(np.abs(fd))
         assert close.mean() > 0.98, (objective.PARAMS[j], close.mean())
         assert np.max(np.abs(G[:, j - 2])) <= 1.01 * np.max(np.abs(fd))
+
+
+def test_points_whose_nearest_point_is_the_contact_are_inside(model):
+    """Under a drop of contact angle > 90 degrees, inside the glass, the model curve's
+    nearest point is the contact, where the glass meets the profile: a vertex two
+    segments share.  Those points are inside the object (negative distance) whichever
+    segment the tie picks; by one segment's direction the sign had flipped between two
+    solves 1e-8 apart (a Jacobian column of 1e5 on pyDSA's photo for one near 0)."""
+    from xec_nlp.measure import objective
+    curve = objective.extended(model.solve(1e-3, 0.35, b=3e-3).profile)
+    rho0 = curve[1, 0]
+    assert curve[2, 0] > rho0                     # the profile leaves the glass outwards
+    x, z = np.meshgrid(np.linspace(rho0 - 0.3, rho0 - 0.01, 30), np.linspace(-0.3, -0.01, 30))
+    pts = np.column_stack([x.ravel(), z.ravel()])
+    d, s = objective.project(pts, curve)
+    at_contact = np.isclose(s, np.linalg.norm(curve[1] - curve[0]))
+    assert at_contact.mean() > 0.5 and np.all(d[at_contact] < 0), (at_contact.mean(), d.max())
+    d_up, _ = objective.project(pts + 1e-9, curve)
+    assert np.all(np.sign(d_up) == np.sign(d))

@@ -261,7 +261,9 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         flags.append("w_bound")
         warnings.append("w reached its upper bound 2 (complete wetting): the foot is not resolved")
     k_upper = k_lower = math.nan
-    if (k < K_LIQUID or std[0] > 1.0) and not unmoved:
+    # beyond the range the bound walks look in, k is bounded, not measured (a rigid ball's
+    # edge gave k = 1.7e7 +- 22 %, where the contact radius is one segment of an n = 100 mesh)
+    if (k < K_LIQUID or k > K_BOUND_RANGE[1] or std[0] > 1.0) and not unmoved:
         flags.append("k_bound")
         if k < 1.0:         # towards the liquid: the shape bounds k from above
             k_upper = k_upper_bound(obj, theta, r, cov)

@@ -50,9 +50,19 @@ def project(points: np.ndarray, polyline: np.ndarray, gradient=False):
     seg_len = np.sqrt(ab2)
     s = np.concatenate([[0.0], np.cumsum(seg_len)])[j] + tj * seg_len[j]
     sign = np.where(cross > 0, -1.0, 1.0)
+    # a foot on a vertex two segments share (the contact, where the glass meets the
+    # profile): the side by the vertex's normal, the sum of the two segments' right
+    # normals; by one segment's direction it flipped with which of the two tied
+    right = np.column_stack([ab[:, 1], -ab[:, 0]]) / seg_len[:, None]
+    first, last = (tj <= 0.0) & (j > 0), (tj >= 1.0) & (j < len(ab) - 1)
+    corner = first | last
+    if corner.any():
+        jc, lc = j[corner], last[corner]
+        vertex = right[jc] + right[np.where(lc, jc + 1, jc - 1)]
+        sign[corner] = np.where(np.sum(rel[corner] * vertex, axis=1) < 0.0, -1.0, 1.0)
     if not gradient:
         return sign * dist, s
-    normal = np.column_stack([ab[j, 1], -ab[j, 0]]) / seg_len[j][:, None]
+    normal = right[j]
     tiny = dist <= 1e-12 * max(float(np.max(np.abs(polyline))), 1e-300)
     grad = np.where(tiny[:, None], normal, sign[:, None] * rel / np.where(tiny, 1.0, dist)[:, None])
     return sign * dist, s, grad
