@@ -140,6 +140,21 @@ def test_a_sphere_whose_foot_is_below_the_frame_is_cut_by_the_bottom_border(libr
     assert within(whole.fit, K_PA * 20e-6 / GAMMA, W / GAMMA, 20)
 
 
+@pytest.mark.parametrize("quarter_turns", [1, 3])
+def test_a_turned_view_whose_tilted_glass_leaves_the_side_border(quarter_turns, library, model):
+    """Glass along a side border, tilted so that it leaves the frame through a corner:
+    that border is partly air, the view is not seen as turned, and no glass band lies
+    along the bottom.  Read turned by a quarter, both spheres fit."""
+    from xec_nlp.measure.field_fit import fit_field
+    spheres = layout((20, 15), (1.0,), None)
+    img, _ = syn.render_field(spheres, 0.4, (240, 1250), rng=4, tilt_deg=-4.0, glass_row=0.85)
+    result = fit_field(np.rot90(img, quarter_turns), 0.4, library, model=model)
+    assert any("turned by" in w for w in result.warnings), result.warnings
+    assert len(result.spheres) == 2
+    for s, R0 in zip(result.spheres, (20, 15)):
+        assert s.fit is not None and within(s.fit, K_PA * R0 * 1e-6 / GAMMA, W / GAMMA, R0), s
+
+
 # the issue's table: views whose fits had gone wrong
 def test_two_whole_spheres_of_two_materials(library, model):
     from xec_nlp.measure.field_fit import fit_field

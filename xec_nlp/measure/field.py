@@ -6,7 +6,9 @@ pixel work is :mod:`~xec_nlp.measure.segment`'s (the dark phase, its outline);
 here the frame is read as a whole:
 
 1. *Orientation.*  The glass is brought to the bottom (a glass along a side border
-   by :func:`~xec_nlp.measure.segment.quarter_turns`, one along the top by half a turn).
+   by :func:`~xec_nlp.measure.segment.quarter_turns`, one along the top by half a turn;
+   when no band is found so, a quarter turn each way is tried: a tilted side glass
+   that leaves the frame through a corner).
 2. *One glass line for the frame.*  The dark component along the bottom border is
    the glass with every sphere on it; its upper envelope, column by column, is the
    glass where no sphere stands and bumps where one does.  A line through two
@@ -186,9 +188,32 @@ def _two_tops(heights):
 
 def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     """The glass line and the objects of a field of view (module docs); ``img`` is
-    :func:`~xec_nlp.measure.segment.load_image`'s output."""
-    ski = _skimage()
+    :func:`~xec_nlp.measure.segment.load_image`'s output.
+
+    A glass along a side border that leaves the frame (tilted, through a corner) leaves
+    that border partly air, and :func:`~xec_nlp.measure.segment.quarter_turns` sees no
+    side glass; when no glass band is found at the bottom or the top, the view is read
+    turned by a quarter each way, and taken so if that shows a sphere to fit."""
     turns = quarter_turns(img)
+    try:
+        return _read_turned(img, turns, inverted, max_tilt_deg, rng)
+    except ValueError as err:
+        if turns or "no glass band" not in str(err):
+            raise
+        for side in (1, 3):
+            try:
+                fld = _read_turned(img, side, inverted, max_tilt_deg, rng)
+            except ValueError:
+                continue
+            if any(o.refusal is None for o in fld.objects):
+                return fld
+        raise
+
+
+def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
+    """:func:`read_field` with the image given ``turns`` quarter turns (half a turn more
+    when the glass is then along the top)."""
+    ski = _skimage()
     view = np.rot90(img, turns) if turns else img
     seen = phases(view, inverted)
     g, mask, inv, needle, air, dark = seen
