@@ -227,3 +227,24 @@ def test_points_whose_nearest_point_is_the_contact_are_inside(model):
     assert at_contact.mean() > 0.5 and np.all(d[at_contact] < 0), (at_contact.mean(), d.max())
     d_up, _ = objective.project(pts + 1e-9, curve)
     assert np.all(np.sign(d_up) == np.sign(d))
+
+
+def test_a_densely_sampled_edge_has_its_own_noise_and_no_misfit(library, model):
+    """An edge traced every 0.03 um with 0.05 um of noise (an edge detector's sub-pixel
+    output): the noise is the points' own scatter, not that of the substrate grid's cell
+    means (which average a few points: 0.58x the noise), so the misfit of the right
+    model is about 1, not a flag."""
+    sol = model.solve(2.0, 1.8, b=library.b_over_k * 2.0)
+    R0, sigma = 25.0, 0.05
+    prof = sol.profile * R0
+    arc = np.r_[0, np.cumsum(np.linalg.norm(np.diff(prof, axis=0), axis=1))]
+    s = np.arange(0, arc[-1], 0.03)
+    rho, z = np.interp(s, arc, prof[:, 0]), np.interp(s, arc, prof[:, 1])
+    glass = np.arange(prof[0, 0], prof[0, 0] + 30.0, 1.0)
+    x = np.concatenate([-rho, rho, -glass, glass])
+    z = np.concatenate([z, z, 0 * glass, 0 * glass])
+    rng = np.random.default_rng(5)
+    fit = fitting_fit.fit_profile(x + rng.normal(0, sigma, x.size), z + rng.normal(0, sigma, x.size),
+                                  library, model=model)
+    assert 0.8 * sigma < fit.noise < 1.25 * sigma, fit.noise
+    assert fit.misfit < 1.3 and "misfit" not in fit.flags, (fit.misfit, fit.flags)

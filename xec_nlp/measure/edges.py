@@ -252,8 +252,17 @@ def _assemble(raw, pts, sub, z_down) -> LevelledEdge:
     if top.sum() < 5:
         raise ValueError("the cap is not resolved: fewer than 5 edge points in its upper half")
     cx, cz, radius = circle_fit(xs[top], zs[top])
-    off = np.hypot(xs[top] - cx, zs[top] - cz) - radius
+    # the scatter of the points themselves (not of the grid cells' means, which are
+    # averages of a few points where the edge is sampled densely: 0.58x the noise at 0.15 px)
+    top_raw = np.zeros(len(reps), dtype=bool)
+    top_raw[np.flatnonzero(body)[top]] = True
+    top_raw = top_raw[inverse]
+    off = np.hypot(lev[top_raw, 0] - cx, lev[top_raw, 1] - cz) - radius
     top_noise = 1.4826 * float(np.median(np.abs(off - np.median(off))))
+    noise = float(sub["sigma"])
+    plain = (glass & (np.abs(along_r - cx) > 1.2 * radius))[inverse]
+    if plain.sum() >= 20 and sub.get("per_point") is None:      # the glass far from the sphere
+        noise = 1.4826 * float(np.median(np.abs(lev[plain, 1] - np.median(lev[plain, 1]))))
     apex = cz + radius
     if not (np.isfinite(apex) and apex > 0 and radius > 0):
         raise ValueError("the cap is not resolved: no circle fits the upper half of the sphere")
@@ -274,7 +283,7 @@ def _assemble(raw, pts, sub, z_down) -> LevelledEdge:
     w_pts = (weights / counts)[inverse]
     return LevelledEdge(points=lev[keep], weights=w_pts[keep], on_substrate=glass[inverse][keep],
                         axis=float(cx), apex=float(apex), cap_radius=float(radius),
-                        R0_guess=float(R0_guess), noise=float(sub["sigma"]), tilt=float(tilt),
+                        R0_guess=float(R0_guess), noise=noise, tilt=float(tilt),
                         offset=np.asarray(offset, dtype=float), z_down=z_down, sides=sides,
                         glass_sides=glass_sides, n_input=len(raw), n_rejected=int((~keep).sum()),
                         warnings=warnings, top_noise=top_noise)

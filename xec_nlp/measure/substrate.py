@@ -266,14 +266,15 @@ def given_substrate(points, tilt, offset, sigma):
     """The substrate of :func:`find_substrate`'s output for a glass line found
     elsewhere (a field of view's line, fitted to the glass of the whole frame):
     ``tilt`` [rad] and ``offset`` (a point on it) in the frame of ``points``,
-    ``sigma`` the scatter of the glass about it."""
+    ``sigma`` the scatter of the glass's points about it (``per_point``: kept as the
+    edge's noise, not measured again)."""
     base = _representatives(points)
     tau = max(4.0 * float(sigma), 2.0 * base["cell"])
     offset = np.asarray(offset, dtype=float)
     inlier = np.abs(line_frame(tilt, offset, base["reps"])[1]) < tau
     return {"tilt": float(tilt), "offset": offset, "tau": tau, "sigma": float(sigma),
             "inlier": inlier, "score": float(base["weights"][inlier].sum()), "alternatives": [],
-            **base}
+            "per_point": True, **base}
 
 
 def highest_line(sub):
