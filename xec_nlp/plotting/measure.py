@@ -12,6 +12,11 @@ import numpy as np
 from ._axes import axes as _axes
 
 
+def _w_text(fit) -> str:
+    """w with its sigma, or alone when it has none (an ``unmoved`` fit)."""
+    return f"{fit.w:.4g} ± {fit.w_std:.2g}" if np.isfinite(fit.w_std) else f"{fit.w:.4g}"
+
+
 def plot_edge_map(edge_map, image=None, ax=None, fit=None):
     """A side view with its edge map: the image (if given), the edge points,
     the glass line, the contact points and angles, and a fitted model.
@@ -48,7 +53,7 @@ def plot_edge_map(edge_map, image=None, ax=None, fit=None):
         if fit is not None:
             curve = edge_map.to_pixels(e.to_input_frame(fit.model_curve()))
             ax.plot(curve[:, 0], curve[:, 1], "--", color="tab:red", lw=1.2,
-                    label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.4g}±{fit.w_std:.2g}")
+                    label=f"XEC k = {fit.k_text(3)}, w = {_w_text(fit)}")
     ax.set_xlim(0, edge_map.shape[1])
     ax.set_ylim(edge_map.shape[0], 0)
     ax.set_aspect("equal")
@@ -139,7 +144,7 @@ def plot_field(field_fit, image=None, ax=None):
             ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=0.9)
             top = curve[np.argmin(curve[:, 1])]
             flags = f" [{', '.join(s.fit.flags)}]" if s.fit.flags else ""
-            ax.annotate(f"{s.sphere}: k={s.fit.k:.3g}, w={s.fit.w:.3f}{flags}", top,
+            ax.annotate(f"{s.sphere}: k {s.fit.k_text(3)}, w {s.fit.w:.3f}{flags}", top,
                         textcoords="offset points", xytext=(0, 8), ha="center", fontsize=7,
                         color="tab:red" if not flags else "tab:purple")
         elif fld is not None:
@@ -176,7 +181,7 @@ def sphere_tile(fit, image, name="", max_px=160):
     line = np.where(inside[:, None], (curve - [c0, r0]) / step, np.nan)
     flags = ", ".join(fit.flags)
     frame = f" f{fit.frame}" if fit.frame != "" else ""
-    label = (f"{_short(name, 22)} #{fit.sphere}{frame}\nk={fit.k:.3g} w={fit.w:.3f}"
+    label = (f"{_short(name, 22)} #{fit.sphere}{frame}\nk {fit.k_text(3)}\nw {fit.w:.3f}"
              + (f"\n[{flags}]" if flags else ""))
     return {"image": crop, "curve": line, "label": label, "flagged": bool(flags)}
 
