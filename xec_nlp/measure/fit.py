@@ -40,7 +40,6 @@ from .start import library_starts
 from .uncertainty import K_BOUND_RANGE, covariance, k_lower_bound, k_upper_bound
 
 
-
 @dataclass
 class ProfileFit:
     """Result of :func:`fit_profile`.
@@ -87,8 +86,8 @@ class ProfileFit:
     k_upper_95: float = math.nan
     k_lower_95: float = math.nan
     #: short names of what to check: ``misfit``, ``dropped``, ``library_edge``, ``k_bound``,
-    #: ``w_bound``, ``unmoved`` (a misfit that did not leave its start: then ``success`` is False and
-    #: ``k_std``, ``w_std`` are NaN), ``angle`` (each explained in ``warnings``)
+    #: ``w_bound``, ``unmoved`` (a misfit that did not leave its start: then ``success`` is
+    #: False and ``k_std``, ``w_std`` are NaN), ``angle`` (each explained in ``warnings``)
     flags: list = field(default_factory=list)
     #: which frame of a stack (``""`` for a single image) and which object of its field
     frame: object = ""
@@ -136,8 +135,8 @@ class ProfileFit:
         """A flat dict for a CSV row."""
         out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95,
                "k_lower_95": self.k_lower_95, "w": self.w, "w_std": self.w_std, "R0": self.R0,
-               "R0_std": self.R0_std,
-               "residual_rms": self.residual_rms, "noise": self.noise, "misfit": self.misfit,
+               "R0_std": self.R0_std, "residual_rms": self.residual_rms, "noise": self.noise,
+               "misfit": self.misfit,
                "n_points": self.n_points, "dropped_fraction": self.dropped_fraction,
                "flags": " ".join(self.flags), "success": self.success, "message": self.message,
                "warnings": "; ".join(self.warnings)}
