@@ -7,8 +7,8 @@ here the frame is read as a whole:
 
 1. *Orientation.*  The glass is brought to the bottom (a glass along a side border
    by :func:`~xec_nlp.measure.segment.quarter_turns`, one along the top by half a turn;
-   when no band is found so, a quarter turn each way is tried: a tilted side glass
-   that leaves the frame through a corner).
+   when no band is found so, or none with a sphere to fit, a quarter turn each way is
+   tried: a tilted side glass that leaves the frame through a corner).
 2. *One glass line for the frame.*  The dark component along the bottom border is
    the glass with every sphere on it; its upper envelope, column by column, is the
    glass where no sphere stands and bumps where one does.  A line through two
@@ -192,22 +192,28 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
 
     A glass along a side border that leaves the frame (tilted, through a corner) leaves
     that border partly air, and :func:`~xec_nlp.measure.segment.quarter_turns` sees no
-    side glass; when no glass band is found at the bottom or the top, the view is read
-    turned by a quarter each way, and taken so if that shows a sphere to fit."""
+    side glass; when no glass band is found at the bottom or the top, or the one found
+    there has no sphere to fit on it (a sphere cut by the bottom border read as glass),
+    the view is read turned by a quarter each way, and taken so if that shows a sphere
+    to fit."""
     turns = quarter_turns(img)
     try:
-        return _read_turned(img, turns, inverted, max_tilt_deg, rng)
+        fld, failure = _read_turned(img, turns, inverted, max_tilt_deg, rng), None
     except ValueError as err:
         if turns or "no glass band" not in str(err):
             raise
+        fld, failure = None, err
+    if turns == 0 and (fld is None or all(o.refusal for o in fld.objects)):
         for side in (1, 3):
             try:
-                fld = _read_turned(img, side, inverted, max_tilt_deg, rng)
+                other = _read_turned(img, side, inverted, max_tilt_deg, rng)
             except ValueError:
                 continue
-            if any(o.refusal is None for o in fld.objects):
-                return fld
-        raise
+            if any(o.refusal is None for o in other.objects):
+                return other
+    if fld is None:
+        raise failure
+    return fld
 
 
 def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
