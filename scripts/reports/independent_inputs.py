@@ -16,9 +16,10 @@ flipped or turned by a quarter at random.  *Edges*: the solved profile sampled e
 down in half of them, shuffled.
 
 A whole sphere is *within* when k is within 10 %, w within 0.02 and R0 within 1 % of the
-truth, or the error is at most 2.5 sigma; *flagged* when not, but the fit says why.  A
-sphere is *cut* when its outline reaches beyond the outer pixels' centres (a border
-crosses it) or a contact lies below the bottom row's.
+truth, or the error is at most 2.5 sigma with that sigma at most 2.5x the tolerance;
+*flagged* when not, but the fit says why.  A sphere is *cut* when its outline reaches
+beyond the outer pixels' centres (a border crosses it) or a contact lies below the
+bottom row's.
 """
 import argparse
 import math
@@ -98,8 +99,9 @@ def turned(img, truth, turn):
 
 
 def within(fit, k, w, R0):
+    """Issue 19's tolerances, or an error within 2.5 sigma with sigma at most 2.5x them."""
     def ok(value, std, true, tol):
-        return abs(value - true) < tol or abs(value - true) <= 2.5 * std
+        return abs(value - true) < tol or (abs(value - true) <= 2.5 * std and std <= 2.5 * tol)
     return ok(fit.k, fit.k_std, k, 0.1 * k) and ok(fit.w, fit.w_std, w, 0.02) and \
         ok(fit.R0, fit.R0_std, R0, 0.01 * R0)
 
