@@ -206,6 +206,67 @@ def test_real_photographs():
     assert any("no flat substrate" in s for s in hairy.warnings)
 
 
+@pytest.mark.skipif(not os.path.isdir(REAL), reason="real photographs not beside the checkout")
+def test_pydsas_drop_is_fitted_standing_on_its_grey_band(library, model):
+    """The texture in pyDSA's substrate band outweighed the drop's edge, and the drop was
+    levelled as hanging into the band (w = 0.34 +- 1.3, the model drawn upside down); the
+    air above the band says which side the drop is on.  Its 85-degree angle (pyDSA's spline
+    fit) is then within the fit's error bar, which the misfit (a drop flattened by its
+    weight: no shape of this model) widens."""
+    from xec_nlp.measure.image import fit_image
+    fit = fit_image(os.path.join(REAL, "pydsa_core_image.bmp"), 2.0, library, model=model)
+    assert fit.edge.z_down is False and "misfit" in fit.flags
+    assert abs(fit.w - (1 + math.cos(math.radians(85.5)))) <= 2.5 * fit.w_std < 0.3, (fit.w, fit.w_std)
+
+
+def textured_band(img, glass_row, rng, phase=0.0):
+    """``img`` with four wavy bright streaks in its glass band, 10 px under its top and
+    on (+-4 px, the waves' phase shifted by ``phase``), reaching both borders (the look of
+    pyDSA's band: not holes in the glass)."""
+    out = img.astype(float)
+    rows, cols = out.shape
+    air = float(np.median(out[:20]))
+    c = np.arange(cols)
+    r = np.arange(rows)[:, None]
+    for top, depth, lo, hi in ((10, 6, 0, cols), (22, 7, 0, 0.63 * cols), (25, 6, 0.45 * cols, cols),
+                               (36, 5, 0, cols)):
+        wave = glass_row + top + 2.5 * np.sin(c / 37.0 + top + phase) + 1.5 * np.sin(c / 11.0)
+        band = (r >= wave) & (r < wave + depth) & (c >= lo) & (c < hi)
+        out[band] = 0.8 * air + rng.normal(0, 3, band.sum())
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def test_a_glass_band_with_bright_streaks_is_levelled_on_its_top(library, model):
+    """The dark layer at the glass's top ends on a wavy line that runs under the sphere
+    too: that line outscored the glass's top, whose candidates were never refined (the
+    first 400 places held the wavy line's variants), and the top, 11 px higher, lay
+    within three of the wavy line's 7.5 px bands: k = 0.46 (k_bound, misfit) for 3.
+    Waves that come within 4 px of the top (their line's band 12 px) are still taken
+    for the glass: that fit is wrong, and flagged so."""
+    from xec_nlp.measure.image import fit_image
+    img, true = syn.render_side_view(truth(3.0, 1.85), 25, 0.2, rng=3, psf_px=1.5)
+    row = true["glass_row"][1]
+    view = textured_band(img, row, np.random.default_rng(1), phase=row)
+    for seen in (view, np.flipud(view)):
+        fit = fit_image(seen, 0.2, library, model=model)
+        assert fit.edge.z_down == (seen is not view) and not fit.flags, fit.flags
+        assert within(fit, 3.0, 1.85, 25.0), (fit.k, fit.k_std, fit.w, fit.w_std, fit.R0)
+    closer = fit_image(textured_band(img, row, np.random.default_rng(1)), 0.2, library, model=model)
+    assert within(closer, 3.0, 1.85, 25.0) or {"misfit", "angle"} <= set(closer.flags), closer.flags
+
+
+def test_the_air_side_of_the_glass_line_is_read_off_the_image():
+    """Standing, hanging, and no step in grey across the line: False, True, None."""
+    from xec_nlp.measure.image import air_side, edges_from_image
+    from xec_nlp.measure.segment import load_image, phases
+    img, _ = syn.render_side_view(truth(3.0, 1.85), 25, 0.2, rng=3, psf_px=1.5)
+    for view, hanging in ((img, False), (np.flipud(img), True)):
+        emap = edges_from_image(view, 0.2, z_down=None)
+        g = phases(load_image(view), None)[0]
+        assert emap.edge.z_down is hanging and air_side(g, emap.edge, 0.2) is hanging
+        assert air_side(np.ones_like(g), emap.edge, 0.2) is None
+
+
 def test_default_library_is_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("XEC_NLP_CACHE", str(tmp_path))
     a = lib_mod.default_library(ks=(1.0, 2.0), ws=(1.5,), n=32, verbose=False)

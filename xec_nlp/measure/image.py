@@ -137,6 +137,8 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
                         "fitted on the edge that is seen")
     try:
         edge = level_edge(pts[:, 0], pts[:, 1], z_down=z_down, max_tilt_deg=max_tilt_deg)
+        if z_down is None:
+            edge = _on_the_air_side(edge, g, pts, pixel_size, max_tilt_deg)
     except ValueError as err:
         warnings.append(f"no flat substrate: {err}")
         nan2 = (math.nan, math.nan)
@@ -147,6 +149,51 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         warnings.append("a needle or pipette reaching down from the top border was cut off")
     return edge_map(g, pts, edge, level, (air_level, dark_level), pixel_size, inv, warnings,
                     rotation=turns)
+
+
+#: the air beside the glass is brighter than the glass under its top by this much (grey of
+#: the air 1) where the image, not the edge, tells which side of the line the sphere is on
+AIR_STEP = 0.25
+
+
+def air_side(g, edge, pixel_size):
+    """Which side of ``edge``'s glass line the air is on, read off the grey image ``g`` (air
+    1, bright): ``False`` above it (a sphere standing on the glass), ``True`` below (hanging
+    under it), ``None`` when the grey 4-12 px either side of the line, beside the sphere,
+    differs by less than :data:`AIR_STEP`."""
+    rows, cols = g.shape
+    reach = 1.5 * edge.cap_radius
+    ends = edge.to_input_frame(np.array([[edge.axis - reach, 0.0], [edge.axis + reach, 0.0]]))
+    (c0, r0), (c1, r1) = [(x / pixel_size, rows - 1 - z / pixel_size) for x, z in ends]
+    c = np.arange(0, cols, 2)
+    c = c[(c < min(c0, c1)) | (c > max(c0, c1))]
+    if c.size < 5 or c1 == c0:
+        return None
+    line = r0 + (r1 - r0) * (c - c0) / (c1 - c0)
+    grey = []
+    for sign in (-1, 1):              # above the line (rows up), then below it
+        r = np.rint(line[:, None] + sign * np.arange(4, 13)[None, :]).astype(int)
+        ok = (r >= 0) & (r < rows)
+        grey.append(float(np.median(g[r[ok], np.broadcast_to(c[:, None], r.shape)[ok]]))
+                    if ok.any() else math.nan)
+    above, below = grey
+    if not (abs(above - below) >= AIR_STEP):
+        return None
+    return bool(below > above)
+
+
+def _on_the_air_side(edge, g, pts, pixel_size, max_tilt_deg):
+    """``edge``, levelled with the side the sphere is on detected from the edge's own length
+    (which the texture of a grey glass band can outweigh: pyDSA's photograph was read as a
+    drop hanging into its band), unless the image does not confirm that side and does
+    confirm the other (:func:`air_side` of each levelling)."""
+    if air_side(g, edge, pixel_size) == edge.z_down:
+        return edge
+    try:
+        other = level_edge(pts[:, 0], pts[:, 1], z_down=not edge.z_down, max_tilt_deg=max_tilt_deg)
+    except ValueError:
+        return edge
+    return other if air_side(g, other, pixel_size) == other.z_down else edge
 
 
 def image_warnings(img) -> list:

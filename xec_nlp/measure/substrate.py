@@ -174,6 +174,12 @@ def _curved(reps, tilt, offset, inl, tau, from_left, gap):
     return abs(np.polyfit(u, across[core], 2)[0]) > 0.5 * tau
 
 
+#: candidate lines refined at most (those skipped as a line already seen do not count: a
+#: glass whose top's dark layer ends on a wavy line under the sphere too had that line's
+#: variants fill the first 400 places, and the glass's own top was never looked at)
+MAX_REFINED = 400
+
+
 def find_substrate(points, *, max_tilt_deg=8.0, rng=0):
     """Glass line of an edge point set (see the module docs, steps 1-2).
 
@@ -207,13 +213,14 @@ def find_substrate(points, *, max_tilt_deg=8.0, rng=0):
     valid = _end_reaching(x_order, inlier, off_weight, weights)
     score = np.where(valid, (inlier * weights[:, None]).sum(axis=0), -1.0)
     seen = np.zeros(len(reps), dtype=bool)  # inliers of candidates already refined
-    accepted = []
-    for c in np.argsort(-score)[:400]:
-        if score[c] <= 0:
+    accepted, refined = [], 0
+    for c in np.argsort(-score):
+        if score[c] <= 0 or refined == MAX_REFINED:
             break
         first = inlier[:, c]
         if (first & seen).sum() >= 0.5 * first.sum():
             continue                           # the same line, or one that was refused
+        refined += 1
         tilt, offset, inl, sigma, _ = _refine(reps, weights, off_weight, float(tilts[c]),
                                               anchors[c], tau0, gap)
         if not np.isfinite(sigma):
@@ -280,13 +287,16 @@ def given_substrate(points, tilt, offset, sigma):
 def highest_line(sub):
     """The highest accepted line that is parallel to the best one and has the
     sphere above it too: a slab seen with its lower edge, or a glass band with
-    the sphere's reflection under it, has flat lines below the glass top."""
+    the sphere's reflection under it, has flat lines below the glass top.  Higher means
+    beyond the band of the line below and three bands of its own (a clean top 11 px
+    over the wavy lower end of its dark layer, whose band was 7.5 px, had been passed
+    over for lying within three of that band)."""
     best = sub
     for alt in sub["alternatives"]:
         if abs(alt["tilt"] - sub["tilt"]) > math.radians(2.0) or alt["score"] < 0.3 * sub["score"]:
             continue
         height = line_frame(best["tilt"], best["offset"], alt["offset"][None])[1][0]
-        if height > 3.0 * best["tau"]:
+        if height > max(best["tau"], 3.0 * alt["tau"]):
             best = {**alt, "alternatives": []}
     return {**sub, **{key: best[key] for key in ("tilt", "offset", "tau", "sigma", "inlier", "score")}}
 
