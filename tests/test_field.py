@@ -166,6 +166,22 @@ def test_two_whole_spheres_of_two_materials(library, model):
     assert within(result.spheres[1].fit, 1.44, 1.85, 12.0)
 
 
+def test_a_field_whose_glass_band_has_bright_streaks(library, model, textured_band):
+    """Streaks reaching the side borders cut the glass band into layers: the one at the
+    bottom was read as the glass, and every sphere as a layer across the frame, cut by
+    its borders.  The band is what is not air (air reaches the top border)."""
+    from xec_nlp.measure.field_fit import fit_field
+    spheres = [(truth(0.12 * R0, 1.8), R0, x) for R0, x in ((15.0, 40.0), (20.0, 110.0), (12.0, 175.0))]
+    img, true = syn.render_field(spheres, 0.2, (400, 1100), rng=2, glass_row=0.75)
+    row = true[1]["axis_px"][1]
+    for phase in (row, 0.0):
+        result = fit_field(textured_band(img, row, np.random.default_rng(1), phase), 0.2, library,
+                           model=model)
+        assert [s.fit is not None for s in result.spheres] == [True] * 3, [s.reason for s in result.spheres]
+        for s, (_, R0, _) in zip(result.spheres, spheres):
+            assert within(s.fit, 0.12 * R0, 1.8, R0) and not s.fit.flags, (s.fit.k, s.fit.w, s.fit.flags)
+
+
 def test_a_view_with_its_apex_clipped_by_the_top_border(library, model):
     from xec_nlp.measure.image import fit_image
     prof = truth(3.0, 1.8)

@@ -219,24 +219,7 @@ def test_pydsas_drop_is_fitted_standing_on_its_grey_band(library, model):
     assert abs(fit.w - (1 + math.cos(math.radians(85.5)))) <= 2.5 * fit.w_std < 0.3, (fit.w, fit.w_std)
 
 
-def textured_band(img, glass_row, rng, phase=0.0):
-    """``img`` with four wavy bright streaks in its glass band, 10 px under its top and
-    on (+-4 px, the waves' phase shifted by ``phase``), reaching both borders (the look of
-    pyDSA's band: not holes in the glass)."""
-    out = img.astype(float)
-    rows, cols = out.shape
-    air = float(np.median(out[:20]))
-    c = np.arange(cols)
-    r = np.arange(rows)[:, None]
-    for top, depth, lo, hi in ((10, 6, 0, cols), (22, 7, 0, 0.63 * cols), (25, 6, 0.45 * cols, cols),
-                               (36, 5, 0, cols)):
-        wave = glass_row + top + 2.5 * np.sin(c / 37.0 + top + phase) + 1.5 * np.sin(c / 11.0)
-        band = (r >= wave) & (r < wave + depth) & (c >= lo) & (c < hi)
-        out[band] = 0.8 * air + rng.normal(0, 3, band.sum())
-    return np.clip(out, 0, 255).astype(np.uint8)
-
-
-def test_a_glass_band_with_bright_streaks_is_levelled_on_its_top(library, model):
+def test_a_glass_band_with_bright_streaks_is_levelled_on_its_top(library, model, textured_band):
     """The dark layer at the glass's top ends on a wavy line that runs under the sphere
     too: that line outscored the glass's top, whose candidates were never refined (the
     first 400 places held the wavy line's variants), and the top, 11 px higher, lay

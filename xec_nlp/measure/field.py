@@ -111,6 +111,10 @@ class Field:
         ``(object mask, outline level, object grey, outline)`` when the glass component is
         the largest dark one (then :func:`~xec_nlp.measure.segment.segment` would trace
         the same), else None.
+    banded : bool
+        Whether the glass band holds bright layers a single view's segmentation leaves
+        out (streaks reaching the side borders: the band falls apart into layers there);
+        such a view is read as a field even with one sphere in it.
     """
 
     g: np.ndarray
@@ -126,6 +130,7 @@ class Field:
     warnings: list = field(default_factory=list)
     shape: tuple = ()
     first_phases: tuple | None = field(default=None, repr=False)
+    banded: bool = False
 
     def glass_row(self, col):
         slope, icpt = self.line
@@ -236,7 +241,8 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     bottom[0] = 0
     if bottom.max() < 0.5 * depth * cols:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
-    glass = fill_holes(labels == np.argmax(bottom))
+    solid = ski.measure.label(~_air(mask, ski))
+    glass = solid == np.bincount(solid[labels == np.argmax(bottom)]).argmax()
     line = consensus_line(np.arange(cols, dtype=float), _envelope(glass),
                           math.radians(max_tilt_deg), np.random.default_rng(rng))
     filled = fill_holes(mask)
@@ -247,15 +253,16 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     outline = contour_points(g, glass, level)
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
-    if not half_turned and np.argmax(sizes) == np.argmax(bottom):
-        first = (turns, seen, (glass, level, dark, outline))
+    banded = not np.array_equal(glass, fill_holes(labels == np.argmax(sizes)))
+    if not half_turned and not banded:
+        first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
     line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)
     outline = _without_specks(outline, line, specks)
     fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
                 level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape,
-                first_phases=first)
+                first_phases=first, banded=banded)
     if needle:
         fld.warnings.append("a needle or pipette reaching down from the top border was cut off")
     if specks:
@@ -265,6 +272,17 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
                             "to bring the glass to the bottom")
     _territories(objects, cols)
     return fld
+
+
+def _air(mask, ski):
+    """The air: the bright pieces that reach the top border.  Bright streaks through the
+    glass band (reflections in it) reach only the side borders, and holes in the dark phase
+    (a sphere's lensing spot, a pocket between touching spheres) no border: both belong to
+    the glass and the spheres, whose band had fallen apart into layers at the streaks
+    (every sphere read as a layer across the frame, cut by its borders)."""
+    bright = ski.measure.label(~mask)
+    top = np.unique(bright[0])
+    return np.isin(bright, top[top > 0])
 
 
 def _objects(above, line, glass):

@@ -7,7 +7,9 @@ fits each sphere on its own edge with the fit of a single view
 a neighbour or not standing on the glass gets its row with the reason, never a fit.
 A view with one sphere and nothing else is fitted exactly as
 :func:`~xec_nlp.measure.image.fit_image` fits it, and so is a view whose glass
-does not reach a border (no band to read the frame by).
+does not reach a border (no band to read the frame by), unless bright streaks through
+its glass band make the frame's reading of the glass the better one
+(``Field.banded``).
 """
 
 from __future__ import annotations
@@ -131,7 +133,8 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         fld = read_field(img, inverted=inverted)
     except ValueError as err:
         fld, why = None, str(err)
-    single = fld is not None and len(fld.objects) == 1 and fld.objects[0].refusal is None
+    single = (fld is not None and len(fld.objects) == 1 and fld.objects[0].refusal is None
+              and not fld.banded)
     if fld is None or single:
         known = fld.first_phases if fld is not None else None
         emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=None, _phases=known)
