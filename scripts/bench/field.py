@@ -109,11 +109,27 @@ def run(args):
         previous = fit_field(img, PX, library, model=model, warm_start=previous)
         warm.append(time.perf_counter() - t)
     c, wm = statistics.median(cold[1:]), statistics.median(warm[1:])
+    read = statistics.median(_reading_time(img) for img in frames[1:])
     print(f"\n| stack of {args.frames} frames (600 x 400 px, one sphere, w 1.5 to 1.8) | "
-          "median per frame [s] | ratio |")
-    print("|---|---|---|")
-    print(f"| cold (library start) | {c:.2f} | 1 |")
-    print(f"| warm-started from the last frame | {wm:.2f} | {wm / c:.2f} |")
+          "median per frame [s] | ratio | the fit alone (less the reading) [s] | ratio |")
+    print("|---|---|---|---|---|")
+    print(f"| cold (library start) | {c:.2f} | 1 | {c - read:.2f} | 1 |")
+    print(f"| warm-started from the last frame | {wm:.2f} | {wm / c:.2f} | {wm - read:.2f} | "
+          f"{(wm - read) / (c - read):.2f} |")
+    print(f"| reading a frame, warm or cold (read_field, edges_from_image) | {read:.3f} | "
+          f"{read / c:.2f} | | |")
+
+
+def _reading_time(img):
+    """Seconds to read one frame as fit_field reads a one-sphere view (the frame, then
+    its edge map from the same segmentation), without fitting it."""
+    from xec_nlp.measure.field import read_field
+    from xec_nlp.measure.image import edges_from_image
+    from xec_nlp.measure.segment import load_image
+    t = time.perf_counter()
+    fld = read_field(load_image(img))
+    edges_from_image(img, PX, z_down=None, _phases=fld.first_phases)
+    return time.perf_counter() - t
 
     if args.images <= 0:
         return

@@ -10,7 +10,9 @@ here the frame is read as a whole:
    when no band is found so, or none with a sphere to fit, a quarter turn each way is
    tried: a tilted side glass that leaves the frame through a corner).
 2. *One glass line for the frame.*  The dark component along the bottom border is
-   the glass with every sphere on it; its upper envelope, column by column, is the
+   the glass with every sphere on it (with what it encloses that is not air, the air
+   being the bright pieces that reach the top border: bright streaks through the band
+   belong to it); its upper envelope, column by column, is the
    glass where no sphere stands and bumps where one does.  A line through two
    envelope columns, within ``max_tilt_deg``, is scored by the columns it passes
    within 2 px of, less twice the columns whose envelope lies below it (glass has

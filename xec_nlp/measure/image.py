@@ -104,8 +104,9 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         Bright object on dark air; default: detected from the top rows.
     z_down : bool or None
         ``False`` (default): the object sits on the glass, above it in the
-        image; ``True``: it hangs under it; ``None``: detect it from the edge
-        (unreliable when the glass shows texture of its own).
+        image; ``True``: it hangs under it; ``None``: detect it from the edge,
+        and where the texture of a grey glass band outweighs the sphere's edge, from
+        the side of the glass line the air is on (:func:`air_side`).
 
     A glass along the left or right border is turned to the bottom first
     (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
