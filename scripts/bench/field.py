@@ -70,6 +70,18 @@ def main(argv=None):
         run(args)
 
 
+def _reading_time(img):
+    """Seconds to read one frame as fit_field reads a one-sphere view (the frame, then
+    its edge map from the same segmentation), without fitting it."""
+    from xec_nlp.measure.field import read_field
+    from xec_nlp.measure.image import edges_from_image
+    from xec_nlp.measure.segment import load_image
+    t = time.perf_counter()
+    fld = read_field(load_image(img))
+    edges_from_image(img, PX, z_down=None, _phases=fld.first_phases)
+    return time.perf_counter() - t
+
+
 def run(args):
     from xec_nlp.measure.image import fit_image
     try:
@@ -119,18 +131,6 @@ def run(args):
     print(f"| reading a frame, warm or cold (read_field, edges_from_image) | {read:.3f} | "
           f"{read / c:.2f} | | |")
 
-
-def _reading_time(img):
-    """Seconds to read one frame as fit_field reads a one-sphere view (the frame, then
-    its edge map from the same segmentation), without fitting it."""
-    from xec_nlp.measure.field import read_field
-    from xec_nlp.measure.image import edges_from_image
-    from xec_nlp.measure.segment import load_image
-    t = time.perf_counter()
-    fld = read_field(load_image(img))
-    edges_from_image(img, PX, z_down=None, _phases=fld.first_phases)
-    return time.perf_counter() - t
-
     if args.images <= 0:
         return
     from skimage import io
@@ -145,6 +145,7 @@ def _reading_time(img):
         for workers, wall, res in batch_walls(paths, library, tmp, pixel_size=PX):
             print(f"| | {workers} | {wall:.1f} | {wall / len(paths):.2f} | "
                   f"{sum(len(r.fits) for r in res)} of {5 * len(paths)} |")
+
 
 if __name__ == "__main__":
     main()

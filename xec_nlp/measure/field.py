@@ -243,8 +243,11 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     bottom[0] = 0
     if bottom.max() < 0.5 * depth * cols:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
-    solid = ski.measure.label(~_air(mask, ski))
-    glass = solid == np.bincount(solid[labels == np.argmax(bottom)]).argmax()
+    glass = fill_holes(labels == np.argmax(bottom))
+    open_air = _air(mask, ski)
+    if (~open_air[:, [0, -1]] & ~mask[:, [0, -1]]).any():     # bright streaks through the band
+        solid = ski.measure.label(~open_air)
+        glass = solid == np.bincount(solid[glass]).argmax()
     line = consensus_line(np.arange(cols, dtype=float), _envelope(glass),
                           math.radians(max_tilt_deg), np.random.default_rng(rng))
     filled = fill_holes(mask)
@@ -283,8 +286,10 @@ def _air(mask, ski):
     the glass and the spheres, whose band had fallen apart into layers at the streaks
     (every sphere read as a layer across the frame, cut by its borders)."""
     bright = ski.measure.label(~mask)
-    top = np.unique(bright[0])
-    return np.isin(bright, top[top > 0])
+    reaches = np.zeros(bright.max() + 1, dtype=bool)
+    reaches[bright[0]] = True
+    reaches[0] = False
+    return reaches[bright]
 
 
 def _objects(above, line, glass):
