@@ -245,7 +245,8 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
     glass = fill_holes(labels == np.argmax(bottom))
     open_air = _air(mask, ski)
-    if (~open_air[:, [0, -1]] & ~mask[:, [0, -1]]).any():     # bright streaks through the band
+    banded = bool((~open_air[:, [0, -1]] & ~mask[:, [0, -1]]).any())   # bright streaks in it
+    if banded:
         solid = ski.measure.label(~open_air)
         glass = solid == np.bincount(solid[glass]).argmax()
     line = consensus_line(np.arange(cols, dtype=float), _envelope(glass),
@@ -258,8 +259,7 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     outline = contour_points(g, glass, level)
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
-    banded = not np.array_equal(glass, fill_holes(labels == np.argmax(sizes)))
-    if not half_turned and not banded:
+    if not half_turned and not banded and np.argmax(sizes) == np.argmax(bottom):
         first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
     line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
