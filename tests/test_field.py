@@ -447,3 +447,22 @@ def test_spheres_cut_at_both_sides_of_a_field_do_not_invert_it():
     assert [t["cut"] for t in tr] == ["left", None, None, "right"]
     g = segment._skimage().filters.gaussian(segment.load_image(img), segment.SMOOTH_PX)
     assert not segment.is_inverted(g, segment._skimage().filters.threshold_otsu(g))
+
+
+def test_the_labels_of_neighbouring_spheres_do_not_overlap():
+    """Long labels (flags) of spheres close together had run into each other."""
+    import matplotlib.pyplot as plt
+    from xec_nlp.plotting.measure import _stacked_labels
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.set_xlim(0, 1100)
+    ax.set_ylim(500, 0)
+    ax.set_aspect("equal")
+    ax.apply_aspect()
+    text = "k not measured, w 0.020 [dropped, library_edge, misfit, k_bound, angle]"
+    _stacked_labels(ax, [((x, y), f"{i}: {text}", "k")
+                         for i, (x, y) in enumerate([(380, 215), (610, 250), (860, 300), (150, 285)])])
+    fig.canvas.draw()
+    boxes = [a.get_window_extent() for a in ax.texts]
+    assert len(boxes) == 4
+    assert not any(a.overlaps(b) for i, a in enumerate(boxes) for b in boxes[i + 1:])
+    plt.close(fig)

@@ -135,6 +135,10 @@ def plot_field(field_fit, image=None, ax=None):
         shape = shape or fld.shape
         cols = np.array([0.0, shape[1] - 1.0])
         ax.plot(cols, fld.glass_row(cols), "-", color="tab:orange", lw=0.8, label="glass line")
+    if shape is not None:
+        ax.set_xlim(0, shape[1])
+        ax.set_ylim(shape[0], 0)
+    labels = []
     for s in field_fit.spheres:
         if s.fit is not None:
             e = s.fit.edge
@@ -142,24 +146,42 @@ def plot_field(field_fit, image=None, ax=None):
             ax.plot(used[:, 0], used[:, 1], ".", ms=0.6, color="tab:cyan")
             curve = _fit_curve_px(s.fit)
             ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=0.9)
-            top = curve[np.argmin(curve[:, 1])]
             flags = f" [{', '.join(s.fit.flags)}]" if s.fit.flags else ""
-            ax.annotate(f"{s.sphere}: k {s.fit.k_text(3)}, w {s.fit.w:.3f}{flags}", top,
-                        textcoords="offset points", xytext=(0, 8), ha="center", fontsize=7,
-                        color="tab:red" if not flags else "tab:purple")
+            top = curve[np.argmin(curve[:, 1])].copy()
+            top[1] = min(top[1], used[:, 1].min())          # above the edge, where it is higher
+            labels.append((top,
+                           f"{s.sphere}: k {s.fit.k_text(3)}, w {s.fit.w:.3f}{flags}",
+                           "tab:red" if not flags else "tab:purple"))
         elif fld is not None:
-            obj = fld.objects[s.sphere - 1]
-            ax.annotate(f"{s.sphere}: {_short(s.reason or '')}", obj.apex_px,
-                        textcoords="offset points", xytext=(0, 8), ha="center", fontsize=7,
-                        color="tab:orange")
-    if shape is not None:
-        ax.set_xlim(0, shape[1])
-        ax.set_ylim(shape[0], 0)
+            labels.append((fld.objects[s.sphere - 1].apex_px, f"{s.sphere}: {_short(s.reason or '')}",
+                           "tab:orange"))
     ax.set_aspect("equal")
+    ax.apply_aspect()                 # the axes' final width, which the labels are laid out by
+    _stacked_labels(ax, labels)
     ax.set_axis_off()
     if field_fit.warnings:
         ax.set_title("; ".join(field_fit.warnings)[:120], fontsize=7)
     return ax
+
+
+def _stacked_labels(ax, labels, fontsize=7, gap_pt=11):
+    """Each ``(point, text, colour)`` annotated above its point (image rows down), raised
+    by a line at a time while its text's box would overlap a box already placed
+    (neighbouring spheres' labels ran into each other)."""
+    x0, x1 = ax.get_xlim()
+    width_px = ax.get_window_extent().width or 1.0
+    unit = ax.figure.dpi / 72.0 / (width_px / max(abs(x1 - x0), 1e-300))   # data units per pt
+    placed = []                                            # boxes (left, right, top, bottom)
+    for point, text, colour in sorted(labels, key=lambda item: item[0][0]):
+        half = 0.5 * len(text) * 0.55 * fontsize * unit
+        for line in range(len(labels) + 1):
+            bottom = point[1] - (8 + gap_pt * line) * unit
+            box = (point[0] - half, point[0] + half, bottom - fontsize * unit, bottom)
+            if all(box[1] < b[0] or box[0] > b[1] or box[3] < b[2] or box[2] > b[3] for b in placed):
+                break
+        placed.append(box)
+        ax.annotate(text, point, textcoords="offset points", xytext=(0, 8 + gap_pt * line),
+                    ha="center", fontsize=fontsize, color=colour)
 
 
 def sphere_tile(fit, image, name="", max_px=160):
