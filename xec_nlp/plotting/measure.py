@@ -6,6 +6,7 @@ Room: *plots*.
 from __future__ import annotations
 
 import math
+import textwrap
 
 import numpy as np
 
@@ -191,7 +192,9 @@ def sphere_tile(fit, image, name="", max_px=160):
     curve = _fit_curve_px(fit)
     levelled = fit.model_curve()
     cap = levelled[levelled[:, 1] > 0.02 * levelled[:, 1].max()]
-    body = fit.edge_map.to_pixels(fit.edge.to_input_frame(cap))
+    edge = fit.edge.points[fit.edge.points[:, 1] > 0.02 * levelled[:, 1].max()]
+    # the sphere's edge too, where it is not the model's (a blob taller than its fit was cut off)
+    body = fit.edge_map.to_pixels(fit.edge.to_input_frame(np.vstack([cap, edge])))
     (cmin, rmin), (cmax, rmax) = body.min(axis=0), body.max(axis=0)
     size = 1.3 * max(cmax - cmin, rmax - rmin, 20.0)
     c0 = int(max(0.5 * (cmin + cmax) - size / 2, 0))
@@ -201,7 +204,7 @@ def sphere_tile(fit, image, name="", max_px=160):
     crop = img[r0:r1:step, c0:c1:step].astype(np.float32)
     inside = (curve[:, 0] >= c0) & (curve[:, 0] < c1) & (curve[:, 1] >= r0) & (curve[:, 1] < r1)
     line = np.where(inside[:, None], (curve - [c0, r0]) / step, np.nan)
-    flags = ", ".join(fit.flags)
+    flags = "\n".join(textwrap.wrap(", ".join(fit.flags), 26))     # a tile's width a line
     frame = f" f{fit.frame}" if fit.frame != "" else ""
     label = (f"{_short(name, 22)} #{fit.sphere}{frame}\nk {fit.k_text(3)}\nw {fit.w:.3f}"
              + (f"\n[{flags}]" if flags else ""))
