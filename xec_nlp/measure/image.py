@@ -86,8 +86,7 @@ class EdgeMap:
 
     def to_pixels(self, points: np.ndarray) -> np.ndarray:
         """``(x, z)`` in length units -> ``(column, row)`` pixel coordinates."""
-        return np.column_stack([points[:, 0] / self.pixel_size,
-                                self.shape[0] - 1 - points[:, 1] / self.pixel_size])
+        return pixel_points(points, self.shape[0], self.pixel_size)
 
 
 
@@ -165,7 +164,7 @@ def air_side(g, edge, pixel_size):
     rows, cols = g.shape
     reach = 1.5 * edge.cap_radius
     ends = edge.to_input_frame(np.array([[edge.axis - reach, 0.0], [edge.axis + reach, 0.0]]))
-    (c0, r0), (c1, r1) = [(x / pixel_size, rows - 1 - z / pixel_size) for x, z in ends]
+    (c0, r0), (c1, r1) = pixel_points(ends, rows, pixel_size)
     c = np.arange(0, cols, 2)
     c = c[(c < min(c0, c1)) | (c > max(c0, c1))]
     if c.size < 5 or c1 == c0:
@@ -206,6 +205,12 @@ def image_warnings(img) -> list:
 def frame_points(rc, rows, pixel_size) -> np.ndarray:
     """(row, col) pixel points -> ``(x, z)`` lengths, z up from the bottom row."""
     return np.column_stack([rc[:, 1] * pixel_size, (rows - 1 - rc[:, 0]) * pixel_size])
+
+
+def pixel_points(points, rows, pixel_size) -> np.ndarray:
+    """``(x, z)`` lengths, z up from the bottom row -> ``(column, row)`` pixels (the
+    inverse of :func:`frame_points`)."""
+    return np.column_stack([points[:, 0] / pixel_size, rows - 1 - points[:, 1] / pixel_size])
 
 
 def edge_map(g, pts, edge, level, levels, pixel_size, inverted, warnings, rotation=0,
