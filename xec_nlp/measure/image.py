@@ -94,6 +94,12 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
                      _phases=None) -> EdgeMap:
     """Edge map of a side view; see the module docs.
 
+    A glass along the left or right border is turned to the bottom first
+    (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
+    ``_phases`` (private): ``(turns, phases, traced)`` of this image computed already (by
+    :func:`~xec_nlp.measure.field.read_field`, ``Field.first_phases``), not to segment
+    and trace it twice.
+
     Parameters
     ----------
     image : array_like or path
@@ -106,12 +112,12 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
         image; ``True``: it hangs under it; ``None``: detect it from the edge,
         and where the texture of a grey glass band outweighs the sphere's edge, from
         the side of the glass line the air is on (:func:`air_side`).
+    max_tilt_deg : float
+        The largest tilt of the glass line accepted [degrees].
 
-    A glass along the left or right border is turned to the bottom first
-    (:func:`~xec_nlp.measure.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
-    ``_phases``: ``(turns, phases, traced)`` of this image computed already (by
-    :func:`~xec_nlp.measure.field.read_field`, ``Field.first_phases``), not to segment
-    and trace it twice.
+    Returns
+    -------
+    EdgeMap
     """
     _positive_length("pixel_size", pixel_size)
     pixel_size = float(pixel_size)
