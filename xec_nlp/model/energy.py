@@ -12,7 +12,11 @@ term           expression                                  paper
 ``bulk``       ``b / (2 V0) * dV^2``, ``V0 = 4 pi / 3``    ``B dV^2 / 2 V0``
 ``surface``    ``s * (A_free + pi rho0^2 - 4 pi)``         ``U_st``
 ``adhesion``   ``-w * pi * rho0^2``                        ``U_ad``
+``gravity``    ``Bo M_cap + Bo_f (M - M_cap)``             (not the paper's)
 =============  ==========================================  ==================
+
+``gravity`` is the body's potential energy (:func:`gravity`), zero in the paper's
+model (``Bo = 0``); a model has it only when a solve asks for ``Bo != 0``.
 
 :func:`sneddon` is an alternative to ``hertz`` for large contact radii (not
 the paper's; ``XECModel(elastic="sneddon")``): the same zero-load energy with
@@ -53,6 +57,14 @@ def surface(s, free_area, contact_radius_sq):
 def adhesion(w, contact_radius_sq):
     """Adhesion energy released over the whole wetted disc."""
     return -w * math.pi * contact_radius_sq
+
+
+def gravity(bond, bond_fluid, moment, cap_moment):
+    """Potential energy of the body in gravity [gamma R0^2]: ``Bo`` times the gel cap's
+    first moment ``M_cap = int_cap z dV`` plus ``Bo_f`` times the foot's, ``M - M_cap``
+    (``M`` the whole body's, [R0^4]; ``z`` up from the glass).  ``Bo = drho g R0^2 /
+    gamma`` (see :class:`xec_nlp.model.params.Params`); with ``Bo_f = Bo`` it is ``Bo M``."""
+    return bond * cap_moment + bond_fluid * (moment - cap_moment)
 
 
 #: Gauss-Legendre nodes of :func:`sneddon` (its integrand is analytic in ``u = artanh a``;

@@ -32,6 +32,21 @@ def cap_volume(h, R):
     return math.pi * h * h * (3.0 * R - h) / 3.0
 
 
+def cap_moment(h, R):
+    """First moment ``int z dV = pi h^3 (4 R - h) / 12`` [R0^4] of the cap (base on the
+    glass, ``z`` up from it): its volume times its centroid's height."""
+    return math.pi * h * h * h * (4.0 * R - h) / 12.0
+
+
+def ball_moment_below(h, R, z_top):
+    """First moment ``int z dV`` [R0^4] of the cap's ball (centre at ``h - R``) between
+    ``z = 0`` and ``z = z_top``: ``pi [a^2 z^2 / 2 + 2 c z^3 / 3 - z^4 / 4]``, ``c = h - R``,
+    ``a^2 = R^2 - c^2``; ``z_top = h`` gives :func:`cap_moment`."""
+    c = h - R
+    return math.pi * z_top * z_top * ((2.0 * R * h - h * h) / 2.0 + z_top * (2.0 * c / 3.0
+                                                                            - z_top / 4.0))
+
+
 def cap_lateral_area(h, R):
     """Curved area ``2 pi R h`` of the cap."""
     return 2.0 * math.pi * R * h
@@ -100,6 +115,16 @@ def frustum_volumes(rho, z):
     return (z[1:] - z[:-1]) * (r0 * r0 + r0 * r1 + r1 * r1) / 3.0
 
 
+def frustum_moments(rho, z):
+    """First moments ``int z dV`` of the ``n`` cone frustums of the segments, over pi:
+    ``dz [z0 (3 r0^2 + 2 r0 r1 + r1^2) + z1 (r0^2 + 2 r0 r1 + 3 r1^2)] / 12``."""
+    r0, r1 = rho[:-1], rho[1:]
+    z0, z1 = z[:-1], z[1:]
+    cross = 2.0 * r0 * r1
+    return (z1 - z0) * (z0 * (3.0 * r0 * r0 + cross + r1 * r1)
+                        + z1 * (r0 * r0 + cross + 3.0 * r1 * r1)) / 12.0
+
+
 def vertex_curvatures(rho, z, end="axis"):
     """Menger curvature at every vertex ``0 .. n`` of the profile.
 
@@ -150,6 +175,17 @@ def corrected_volume_terms(rho, z, end="axis"):
     return frustum_volumes(rho, z) + kappa * seg_sq * seg * rho_mid / 6.0
 
 
+def corrected_moment_terms(rho, z, end="axis"):
+    """Per-segment first moment ``int z dV`` over ``pi``, to fourth order: the cone
+    frustum's (:func:`frustum_moments`) plus the lens between chord and arc of
+    :func:`corrected_volume_terms`, ``kappa l^3 rho_mid z_mid / 6`` (its volume at the
+    chord's middle; the lens's centroid lies ``O(kappa l^2)`` off it, an ``O(l^5)``
+    term per segment).  A profile lying on a sphere has its ball's moment to ``O(l^4)``."""
+    dz, seg_sq, seg, kappa, rho_mid = _segment_terms(rho, z, end)
+    z_mid = 0.5 * (z[:-1] + z[1:])
+    return frustum_moments(rho, z) + kappa * seg_sq * seg * rho_mid * z_mid / 6.0
+
+
 def profile_area(rho, z):
     """Area of the surface of revolution of the profile (curvature-corrected)."""
     return 2.0 * math.pi * float(np.sum(corrected_area_terms(rho, z)))
@@ -159,6 +195,11 @@ def profile_volume(rho, z):
     """Volume enclosed by the profile's surface of revolution and the substrate
     (curvature-corrected)."""
     return math.pi * float(np.sum(corrected_volume_terms(rho, z)))
+
+
+def profile_moment(rho, z):
+    """First moment ``int z dV`` [R0^4] of the body the profile encloses (curvature-corrected)."""
+    return math.pi * float(np.sum(corrected_moment_terms(rho, z)))
 
 
 def largest_turn(profile) -> float:

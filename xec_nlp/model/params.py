@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 DEFAULT_B_OVER_K = 3.0
+#: standard gravity [m/s^2]
+STANDARD_GRAVITY = 9.80665
 
 
 def real_number(name: str, value, allow_inf: bool = False) -> float:
@@ -76,6 +78,17 @@ def whole_number(name: str, value, minimum: int, maximum: int | None = None, why
     return int(value)
 
 
+def bond_number(density_difference, R0, gamma, g=STANDARD_GRAVITY,
+                name="density_difference") -> float:
+    """Bond number ``Bo = drho g R0^2 / gamma`` (dimensionless) from the density difference
+    ``drho`` [kg/m^3] (any sign), the radius ``R0`` [m], the surface tension ``gamma``
+    [N/m] and the gravitational acceleration ``g`` [m/s^2] (> 0)."""
+    drho = real_number(name, density_difference)
+    R0, gamma, g = (positive(n, v, "a length, a tension and an acceleration")
+                    for n, v in (("R0", R0), ("gamma", gamma), ("g", g)))
+    return drho * g * R0 * R0 / gamma
+
+
 def b_over_k_from_poisson(nu: float) -> float:
     """Ratio ``b / k = (1 - nu^2) / (4 (1 - 2 nu))`` of the paper, for ``-1 < nu < 0.5``."""
     nu = real_number("nu", nu)
@@ -117,6 +130,14 @@ class Params:
         values need the meniscus transcription (:mod:`xec_nlp.transcribe.meniscus`).  The
         fluid meets the gel at ``cos(theta_gel) = (s_gel - s_gf) / s``, which must
         not exceed 1 (else a film would wet the whole cap: outside this model).
+    bond : float, default 0
+        Bond number ``Bo = drho g R0^2 / gamma`` of the gel (finite, any sign): the body's
+        potential energy ``Bo * int z dV`` [gamma R0^2], ``z`` [R0] measured from the
+        glass.  ``Bo > 0``: the sphere rests on the glass; ``Bo < 0``: it hangs under it
+        (``z`` then points down, away from the glass).  0: no gravity (the paper's model).
+    bond_fluid : float or None, default None
+        Bond number of the expelled fluid (the foot), for a fluid of another density
+        than the gel's (``None``: equal to ``bond``).
     """
 
     k: float
@@ -126,6 +147,8 @@ class Params:
     s_gel: float | None = None
     w_gel: float | None = None
     s_gf: float = 0.0
+    bond: float = 0.0
+    bond_fluid: float | None = None
 
     def __post_init__(self):
         k = real_number("k", self.k)
@@ -174,6 +197,15 @@ class Params:
         object.__setattr__(self, "s_gel", s_gel)
         object.__setattr__(self, "w_gel", w_gel)
         object.__setattr__(self, "s_gf", s_gf)
+        bond = real_number("bond", self.bond)
+        bond_fluid = bond if self.bond_fluid is None else real_number("bond_fluid", self.bond_fluid)
+        object.__setattr__(self, "bond", bond)
+        object.__setattr__(self, "bond_fluid", bond_fluid)
+
+    @property
+    def gravity(self) -> bool:
+        """True when gravity acts (``bond`` or ``bond_fluid`` not 0)."""
+        return self.bond != 0.0 or self.bond_fluid != 0.0
 
     @property
     def split(self) -> bool:
@@ -202,7 +234,8 @@ class Params:
 
     @classmethod
     def from_physical(cls, *, R0, gamma, W, K=None, E=None, nu=None, B=None, gamma_gel=None,
-                      W_gel=None, gamma_gf=0.0) -> "Params":
+                      W_gel=None, gamma_gf=0.0, density_difference=0.0,
+                      density_difference_fluid=None, g=STANDARD_GRAVITY) -> "Params":
         """Build dimensionless parameters from physical ones (SI units).
 
         Parameters
@@ -224,6 +257,14 @@ class Params:
         gamma_gel, W_gel, gamma_gf : float, optional
             Gel surface tension, gel work of adhesion and gel-fluid tension [N/m]
             (default: ``gamma``, ``W`` and 0).
+        density_difference : float, default 0
+            Density of the gel minus that of the medium around it [kg/m^3]; gives
+            ``bond = drho g R0^2 / gamma`` (:func:`bond_number`).  Negative for a sphere
+            hanging under the glass (or lighter than its medium and pressed up against it).
+        density_difference_fluid : float, optional
+            The same for the expelled fluid [kg/m^3] (default: ``density_difference``).
+        g : float, default 9.80665
+            Gravitational acceleration [m/s^2].
         """
         R0 = real_number("R0", R0)
         gamma = real_number("gamma", gamma)
@@ -249,7 +290,10 @@ class Params:
         return cls(k=K / kappa, w=W / gamma, s=1.0, b=real_number("B", B, allow_inf=True) / kappa,
                    s_gel=None if gamma_gel is None else real_number("gamma_gel", gamma_gel) / gamma,
                    w_gel=None if W_gel is None else real_number("W_gel", W_gel) / gamma,
-                   s_gf=real_number("gamma_gf", gamma_gf) / gamma)
+                   s_gf=real_number("gamma_gf", gamma_gf) / gamma,
+                   bond=bond_number(density_difference, R0, gamma, g, "density_difference"),
+                   bond_fluid=None if density_difference_fluid is None else
+                   bond_number(density_difference_fluid, R0, gamma, g, "density_difference_fluid"))
 
 
 @dataclass(frozen=True)

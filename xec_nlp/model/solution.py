@@ -17,9 +17,9 @@ from .params import Params, Units
 
 # columns of a table row, in order (see Solution.as_row)
 ROW_FIELDS = (
-    "model", "k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "n", "h", "R", "a", "contact_radius",
-    "foot_volume",
-    "hertz", "bulk", "surface", "adhesion", "energy", "contact_angle_macro",
+    "model", "k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "bond", "bond_fluid", "n", "h", "R",
+    "a", "contact_radius", "foot_volume",
+    "hertz", "bulk", "surface", "adhesion", "gravity", "energy", "contact_angle_macro",
     "contact_angle_micro", "laplace_pressure", "iterations", "wall_time", "success", "status",
     "elastic", "notes",
 )
@@ -33,7 +33,7 @@ SI_FIELDS = (
     "R0_m", "gamma_N_per_m", "K_Pa", "W_N_per_m", "B_Pa", "gamma_gel_N_per_m", "W_gel_N_per_m",
     "gamma_gf_N_per_m", "h_m", "R_m", "a_m",
     "contact_radius_m", "foot_volume_m3", "hertz_J", "bulk_J", "surface_J", "adhesion_J",
-    "energy_J", "laplace_pressure_Pa",
+    "gravity_J", "energy_J", "laplace_pressure_Pa",
 )
 
 
@@ -59,7 +59,8 @@ class Solution:
     energy : float
         Total energy ``U`` [gamma R0^2].
     terms : dict
-        ``"hertz"``, ``"bulk"``, ``"surface"``, ``"adhesion"`` [gamma R0^2].
+        ``"hertz"``, ``"bulk"``, ``"surface"``, ``"adhesion"`` [gamma R0^2], and
+        ``"gravity"`` when solved with a Bond number (see :attr:`gravity`).
     profile : numpy.ndarray
         ``(n + 1, 2)`` array of ``(rho, z)`` from the contact line to the top.
     laplace_pressure : float
@@ -136,6 +137,12 @@ class Solution:
         return self.status
 
     @property
+    def gravity(self) -> float:
+        """The body's potential energy ``Bo M_cap + Bo_f (M - M_cap)`` [gamma R0^2] (0 when
+        solved without gravity); ``/ Bo`` it is ``dU/dBo`` at fixed ``Bo_f / Bo``."""
+        return float(self.terms.get("gravity", 0.0))
+
+    @property
     def cap_height(self) -> float:
         return self.h
 
@@ -148,10 +155,11 @@ class Solution:
         the model does not have is 0, terms beyond the paper's four are left out)."""
         p = self.params
         row = {"model": self.model, "k": p.k, "w": p.w, "s": p.s, "b": p.b, "s_gel": p.s_gel,
-               "w_gel": p.w_gel, "s_gf": p.s_gf, "n": self.n,
+               "w_gel": p.w_gel, "s_gf": p.s_gf, "bond": p.bond, "bond_fluid": p.bond_fluid,
+               "n": self.n,
                "h": self.h, "R": self.R, "a": self.a, "contact_radius": self.contact_radius,
                "foot_volume": self.foot_volume, "hertz": 0.0, "bulk": 0.0, "surface": 0.0,
-               "adhesion": 0.0, **self.terms, "energy": self.energy,
+               "adhesion": 0.0, "gravity": 0.0, **self.terms, "energy": self.energy,
                "contact_angle_macro": math.degrees(self.contact_angle_macro),
                "contact_angle_micro": math.degrees(self.contact_angle_micro),
                "laplace_pressure": self.laplace_pressure, "iterations": self.iterations,
@@ -196,6 +204,7 @@ class Solution:
         row["foot_volume_m3"] = phys["foot_volume"]
         for name in ("hertz", "bulk", "surface", "adhesion", "energy"):
             row[f"{name}_J"] = phys[name]
+        row["gravity_J"] = phys.get("gravity", 0.0)
         row["laplace_pressure_Pa"] = phys["laplace_pressure"]
         return {key: row[key] for key in SI_FIELDS}
 
@@ -218,10 +227,28 @@ class SolverError(RuntimeError):
         self.iterations = solution.iterations
         self.solution = solution
         p = solution.params
+        bond = f", bond={p.bond:g}, bond_fluid={p.bond_fluid:g}" if p.gravity else ""
         super().__init__(
             f"{solution.model.upper()} solve failed at k={p.k:g}, w={p.w:g}, s={p.s:g}, "
-            f"b={p.b:g}, n={solution.n}: IPOPT status {solution.status} after "
+            f"b={p.b:g}{bond}, n={solution.n}: IPOPT status {solution.status} after "
             f"{solution.iterations} iterations (last iterate: h={solution.h:.6g}, "
             f"R={solution.R:.6g}, U={solution.energy:.8g}); pass raise_on_failure=False "
             "to get the unconverged Solution instead"
         )
+
+
+class DetachmentError(SolverError):
+    """A sphere hanging under the glass (``bond < 0``) has no equilibrium attached to it:
+    its weight pulls it off (the contact shrinks to nothing, or no attached minimum is
+    found).  ``.solution`` is the last state (``success=False``), ``.reason`` why."""
+
+    def __init__(self, solution: Solution, reason: str):
+        self.status = solution.status
+        self.iterations = solution.iterations
+        self.solution = solution
+        self.reason = reason
+        p = solution.params
+        RuntimeError.__init__(
+            self, f"no hanging equilibrium at bond = {p.bond:g} (bond_fluid = {p.bond_fluid:g}, "
+            f"k = {p.k:g}, w = {p.w:g}, b = {p.b:g}): the sphere detaches from the glass "
+            f"({reason}); pass raise_on_failure=False for the last state")

@@ -14,7 +14,13 @@ transcription it builds.  The quantities a transcription provides:
 ``exposed``     area of the cap above the detach point [R0^2] (meniscus only)
 ``meniscus``    area of the meniscus, the foot's free surface [R0^2] (meniscus only)
 ``wetted``      area of the cap under the foot [R0^2] (meniscus only)
+``moment``      first moment ``int z dV`` of the whole body, gel and foot [R0^4]
+``cap_moment``  first moment of the gel cap, ``pi h^3 (4R - h) / 12`` [R0^4]
 ==============  ===============================================================
+
+Gravity (:data:`GRAVITY`, parameters ``bond`` and ``bond_fluid``) is not one of the
+default terms: a model gains it (:func:`with_gravity`) when a solve asks for a Bond
+number other than 0, so solves without gravity run on the NLP they always had.
 
 The default model is :data:`DEFAULT_TERMS` (the paper's four terms, the
 expressions of :mod:`xec_nlp.model.energy`).  A different elastic law is
@@ -36,8 +42,11 @@ import casadi as ca
 
 from . import energy
 
-QUANTITIES = ("a", "h", "R", "dV", "rho0_sq", "free_area", "exposed", "meniscus", "wetted")
-PARAMETERS = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf")
+QUANTITIES = ("a", "h", "R", "dV", "rho0_sq", "free_area", "exposed", "meniscus", "wetted",
+              "moment", "cap_moment")
+PARAMETERS = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "bond", "bond_fluid")
+#: the parameters of gravity, appended to a problem's ``p`` when its terms read them
+GRAVITY_PARAMETERS = ("bond", "bond_fluid")
 #: quantities every transcription keeps as variables (so a term may bound them)
 CAP_VARIABLES = ("a", "h", "R")
 
@@ -125,6 +134,34 @@ SPLIT_ADHESION = Term("adhesion", ("w", "w_gel"), ("a", "rho0_sq"), _split_adhes
 SPLIT_TERMS = (HERTZ, BULK, SPLIT_SURFACE, SPLIT_ADHESION)
 
 
+#: the body's potential energy, ``bond * M_cap + bond_fluid * (M - M_cap)``
+#: (:func:`energy.gravity`)
+GRAVITY = Term("gravity", GRAVITY_PARAMETERS, ("moment", "cap_moment"),
+               lambda p, q: energy.gravity(p["bond"], p["bond_fluid"], q["moment"],
+                                           q["cap_moment"]))
+
+
+def has_gravity(terms) -> bool:
+    """True when the terms of a model include :data:`GRAVITY` (a term named ``"gravity"``)."""
+    return any(t.name == "gravity" for t in model_terms(terms))
+
+
+def with_gravity(terms) -> tuple:
+    """The terms of a model with :data:`GRAVITY` appended (unchanged if they have it)."""
+    terms = model_terms(terms)
+    return terms if has_gravity(terms) else terms + (GRAVITY,)
+
+
+def without_gravity(terms) -> tuple:
+    """The terms of a model without its gravity term."""
+    return tuple(t for t in model_terms(terms) if t.name != "gravity")
+
+
+def reads_gravity(terms) -> bool:
+    """True when a term reads ``bond`` or ``bond_fluid`` (the problem's ``p`` carries them)."""
+    return any(set(t.params) & set(GRAVITY_PARAMETERS) for t in model_terms(terms))
+
+
 #: elastic laws by name
 ELASTIC_LAWS = {"hertz": HERTZ, "sneddon": SNEDDON}
 
@@ -188,8 +225,10 @@ def is_default(terms) -> bool:
 
 
 def is_custom(terms) -> bool:
-    """True unless ``terms`` (``None`` for the default) are the paper's four."""
-    return not is_default(model_terms(terms))
+    """True unless ``terms`` (``None`` for the default) are the paper's four (with or
+    without :data:`GRAVITY`, which the solvers add themselves)."""
+    terms = model_terms(terms)
+    return not is_default(tuple(t for t in terms if t is not GRAVITY))
 
 
 def assemble(terms, params: dict, quantities: dict, skip_foot: bool = False):

@@ -18,6 +18,12 @@ nonzeros.  The kernels are the same expressions as the whole-profile sums
 (they call the same geometry functions on a 3- or 4-vertex polyline), so the
 two Hessians agree to rounding.
 
+A model with gravity adds the body's first moment
+(:func:`geometry.corrected_moment_terms`, weighed by ``d f / d moment``, a function
+of the Bond numbers in ``p``) to the same sums: its kernels take a third
+coefficient, ``c_moment`` (:func:`segment_kernel` with ``moment=True``), and are
+compiled apart, so the models without gravity keep theirs, unchanged.
+
 Where no C compiler works, :func:`compiled_kernels` returns ``None`` and the
 caller keeps the whole-profile SX Hessian.  ``XEC_NLP_HESSIAN=sx`` forces that
 path, ``XEC_NLP_CC`` names the compiler.
@@ -52,11 +58,13 @@ _LOCK = threading.Lock()
 _LOADED: dict = {}
 
 
-def segment_kernel(kind: str) -> ca.Function:
+def segment_kernel(kind: str, moment: bool = False) -> ca.Function:
     """``(v, c_area, c_volume) -> upper triangle of Hess_v(c_area area_j + c_volume volume_j)``.
 
     ``v`` holds the polyline's coordinates ``(rho_0, z_0, rho_1, z_1, ...)``; the
     output is a column of the upper triangle, row by row (:func:`triu_pairs`).
+    ``moment``: a fourth input ``c_moment`` weighs the segment's first moment
+    ``moment_j`` (:func:`geometry.corrected_moment_terms`) too (models with gravity).
     """
     nv, j = KINDS[kind]
     v = ca.SX.sym("v", 2 * nv)
@@ -64,10 +72,16 @@ def segment_kernel(kind: str) -> ca.Function:
     c_area, c_volume = ca.SX.sym("c_area"), ca.SX.sym("c_volume")
     value = (c_area * geometry.corrected_area_terms(rho, z)[j]
              + c_volume * geometry.corrected_volume_terms(rho, z)[j])
+    inputs = [v, c_area, c_volume]
+    if moment:
+        c_moment = ca.SX.sym("c_moment")
+        value = value + c_moment * geometry.corrected_moment_terms(rho, z)[j]
+        inputs.append(c_moment)
     hess = ca.densify(ca.hessian(value, v)[0])
     rows, cols = triu_pairs(2 * nv)
     out = ca.vertcat(*[hess[int(r), int(c)] for r, c in zip(rows, cols)])
-    return ca.Function(f"xec_segment_hessian_{kind}", [v, c_area, c_volume], [out])
+    name = f"xec_segment_hessian_{'moment_' if moment else ''}{kind}"
+    return ca.Function(name, inputs, [out])
 
 
 def triu_pairs(m):
@@ -91,26 +105,29 @@ def _compiler():
     return os.environ.get("XEC_NLP_CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 
 
-def compiled_kernels():
-    """``{kind: casadi.Function}`` of the compiled kernels, or ``None`` when no C
-    compiler is found or compiling fails (said once in the ``xec_nlp`` log)."""
+def compiled_kernels(moment: bool = False):
+    """``{kind: casadi.Function}`` of the compiled kernels (``moment``: those with the
+    first moment, for models with gravity), or ``None`` when no C compiler is found or
+    compiling fails (said once in the ``xec_nlp`` log)."""
+    key = "moment_kernels" if moment else "kernels"
     with _LOCK:
-        if "kernels" in _LOADED:
-            return _LOADED["kernels"]
-        _LOADED["kernels"] = kernels = _build()
+        if key in _LOADED:
+            return _LOADED[key]
+        _LOADED[key] = kernels = _build(moment)
         return kernels
 
 
-def _build():
-    functions = {kind: segment_kernel(kind) for kind in KINDS}
-    gen = ca.CodeGenerator("xec_segment_kernels.c", {"with_header": False})
+def _build(moment=False):
+    functions = {kind: segment_kernel(kind, moment) for kind in KINDS}
+    stem = "xec_segment_kernels_moment" if moment else "xec_segment_kernels"
+    gen = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
     for f in functions.values():
         gen.add(f)
     source = gen.dump()
     tag = f"{ca.__version__}|{sys.platform}|{source}"
     key = hashlib.sha1(tag.encode()).hexdigest()[:16]
     folder = cache_dir()
-    library = os.path.join(folder, f"xec_segment_kernels-{key}.so")
+    library = os.path.join(folder, f"{stem}-{key}.so")
     if not os.path.exists(library):
         cc = _compiler()
         if cc is None:
@@ -160,6 +177,9 @@ def profile_hessian(layout, area_weight: ca.Function, volume_row: int, kernels) 
     The profile sums enter the Lagrangian as ``lam_f c(p) 2 pi sum(area_i)`` (the
     energy's free-area part, ``c = area_weight(p)``: ``s`` for the paper's surface
     term) and ``lam_g[volume_row] pi sum(volume_i) / V_sphere`` (volume constraint).
+    An ``area_weight`` with a second output ``d f / d moment`` (a model with gravity:
+    ``bond_fluid``) adds ``lam_f d pi sum(moment_i)``, with the kernels of
+    ``compiled_kernels(moment=True)``.
     """
     n, nx = layout.n, layout.nx
     zero = nx
@@ -168,8 +188,11 @@ def profile_hessian(layout, area_weight: ca.Function, volume_row: int, kernels) 
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", layout.ng)
     x_ext = ca.vertcat(x, 0.0)
-    c_area = lam_f * area_weight(p) * 2.0 * math.pi
+    weights = area_weight.call([p])
+    c_area = lam_f * weights[0] * 2.0 * math.pi
     c_volume = lam_g[volume_row] * math.pi / SPHERE_VOLUME
+    # gravity: the first moment's weight too
+    extra = [lam_f * weights[1] * math.pi] if area_weight.n_out() > 1 else []
 
     def coords(vertices):
         return sum((_vertex_coordinates(layout, i, zero) for i in vertices), [])
@@ -178,9 +201,9 @@ def profile_hessian(layout, area_weight: ca.Function, volume_row: int, kernels) 
     first, last = coords((0, 1, 2)), coords((n - 2, n - 1, n))
     m = interior.shape[1]
     blocks = kernels["interior"].map(m, "serial")(
-        ca.reshape(x_ext[interior.ravel(order="F").tolist()], 8, m), c_area, c_volume)
-    values = ca.vertcat(ca.vec(blocks), kernels["first"](x_ext[first], c_area, c_volume),
-                        kernels["last"](x_ext[last], c_area, c_volume))
+        ca.reshape(x_ext[interior.ravel(order="F").tolist()], 8, m), c_area, c_volume, *extra)
+    values = ca.vertcat(ca.vec(blocks), kernels["first"](x_ext[first], c_area, c_volume, *extra),
+                        kernels["last"](x_ext[last], c_area, c_volume, *extra))
     # where each kernel entry goes: (row, column) of x, upper triangle
     r8, c8 = triu_pairs(8)
     r6, c6 = triu_pairs(6)

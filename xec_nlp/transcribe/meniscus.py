@@ -24,7 +24,9 @@ Area and volume are curvature-corrected as in the full profile, with the
 curvature at ``D`` taken from its neighbour (``end="free"``).
 
 The energy terms are those of :mod:`xec_nlp.model.terms` with
-``free_area = meniscus area + exposed cap``.
+``free_area = meniscus area + exposed cap``; with gravity the body's first moment is
+the meniscus's (curvature-corrected, up to ``D``) plus the cap's ball above ``D``
+(closed form, :func:`xec_nlp.model.geometry.ball_moment_below`).
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ import numpy as np
 
 from ..model import geometry
 from ..model.geometry import SPHERE_VOLUME
-from ..model.terms import SPLIT_TERMS, assemble as _term_expressions, elastic_name
+from ..model.terms import GRAVITY_PARAMETERS, SPLIT_TERMS, assemble as _term_expressions
+from ..model.terms import elastic_name, model_terms, reads_gravity, without_gravity
 from ..model.terms import is_custom as _custom
 from .nlp import NLP, Layout, _blocks, _bounds
 from .profile import mesh_fractions
@@ -80,10 +83,11 @@ def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
     n = layout.n
     rho_free, z_free = ca.SX.sym("rho", n), ca.SX.sym("z", n - 1)
     phi, h, R, a, dV = (ca.SX.sym(name) for name in ("phi", "h", "R", "a", "dV"))
-    names_p = ("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if split else ())
-    psym = {name: ca.SX.sym(name) for name in names_p}
     if split and terms is None:
         terms = SPLIT_TERMS
+    names_p = (("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if split else ())
+               + (GRAVITY_PARAMETERS if reads_gravity(terms) else ()))
+    psym = {name: ca.SX.sym(name) for name in names_p}
     rho_d, z_d = detach_point(h, R, phi)
     rho = ca.vertcat(rho_free, rho_d)
     z = ca.vertcat(0.0, z_free, z_d)
@@ -92,11 +96,16 @@ def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
     under = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z, end="free"))
     foot = under - sphere_volume_below(h, R, z_d)
     wetted = 2.0 * math.pi * R * h - exposed          # the cap's zone under the foot
-    names, exprs = _term_expressions(
-        terms, psym,
-        {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho[0] ** 2,
-         "free_area": meniscus_area + exposed, "exposed": exposed, "meniscus": meniscus_area,
-         "wetted": wetted})
+    quantities = {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho[0] ** 2,
+                  "free_area": meniscus_area + exposed, "exposed": exposed,
+                  "meniscus": meniscus_area, "wetted": wetted}
+    if any("moment" in term.needs for term in model_terms(terms)):
+        # the body: under the meniscus up to D, then the cap's ball above D
+        cap_moment = geometry.cap_moment(h, R)
+        quantities["cap_moment"] = cap_moment
+        quantities["moment"] = (math.pi * ca.sum1(geometry.corrected_moment_terms(rho, z, end="free"))
+                                + cap_moment - geometry.ball_moment_below(h, R, z_d))
+    names, exprs = _term_expressions(terms, psym, quantities)
     c = h - R
     rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * layout.fractions)) ** 2)
     # the middle of each segment's arc (chord middle plus the sagitta kappa l^2 / 8 along
@@ -127,7 +136,7 @@ def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
         g=ca.vertcat(*[g[name] for name in CONSTRAINTS]),
         lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=names_p,
         terms=ca.Function("meniscus_terms", [x, p], exprs, ["x", "p"], names),
-        custom_terms=_custom(terms) and not (split and terms is SPLIT_TERMS),
+        custom_terms=_custom(terms) and not (split and without_gravity(terms) == SPLIT_TERMS),
         elastic=elastic_name(terms),
         areas=areas,
     )

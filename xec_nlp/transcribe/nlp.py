@@ -121,9 +121,10 @@ class NLP:
     param_names: tuple
     terms: ca.Function
     #: ``(f_rest, g_rest, area_weight)``: ``f`` and ``g`` without the profile sums
-    #: (area in ``f``, volume in ``g``), whose Hessian :mod:`~xec_nlp.transcribe.kernels`
-    #: assembles, and ``d f / d free_area`` as a Function of ``p`` (XEC only, and
-    #: only when ``f`` is linear in the free area with such a coefficient)
+    #: (area and, with gravity, the first moment in ``f``, volume in ``g``), whose Hessian
+    #: :mod:`~xec_nlp.transcribe.kernels` assembles, and ``d f / d free_area`` (and
+    #: ``d f / d moment``, a second output, with gravity) as a Function of ``p`` (XEC
+    #: only, and only when ``f`` is linear in those sums with such coefficients)
     hessian_split: tuple | None = None
     #: True when the energy terms are not the paper's (:mod:`xec_nlp.model.terms`)
     custom_terms: bool = False
@@ -161,8 +162,9 @@ class NLP:
         jac_g = ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
         grad_f = ca.Function("grad_f", [x, p], [self.f, ca.gradient(self.f, x)], ["x", "p"],
                              ["f", "grad_f_x"])
-        compiled = (kernels.compiled_kernels()
-                    if mode != "sx" and self.hessian_split is not None else None)
+        split = self.hessian_split
+        compiled = (kernels.compiled_kernels(moment=split[2].n_out() > 1)
+                    if mode != "sx" and split is not None else None)
         if mode == "compiled" and compiled is None:
             raise RuntimeError("hessian='compiled': the segment kernels could not be compiled "
                                "(no working C compiler; see the xec_nlp log)")

@@ -54,7 +54,8 @@ import numpy as np
 
 from ..model import geometry
 from ..model.geometry import SPHERE_VOLUME
-from ..model.terms import assemble as _term_expressions, elastic_name, is_custom as _custom
+from ..model.terms import GRAVITY_PARAMETERS, elastic_name, is_custom as _custom, reads_gravity
+from ..model.terms import assemble as _term_expressions, model_terms
 from ..model.params import whole_number
 from .nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS, NLP, Layout, _blocks, _bounds
 
@@ -118,21 +119,28 @@ def xec_problem(n: int = 200, grading: float = 0.0, terms=None,
     rho_free = ca.SX.sym("rho", n)
     z_free = ca.SX.sym("z", n - 1)
     h, R, a, dV = (ca.SX.sym(name) for name in ("h", "R", "a", "dV"))
-    k, w, s, b = (ca.SX.sym(name) for name in ("k", "w", "s", "b"))
+    names_p = ("k", "w", "s", "b") + (GRAVITY_PARAMETERS if reads_gravity(terms) else ())
+    psym = {name: ca.SX.sym(name) for name in names_p}
 
     rho = ca.vertcat(rho_free, 0.0)
     z = ca.vertcat(0.0, z_free, h)
     rho0_sq = rho[0] ** 2
     free_area = 2.0 * math.pi * ca.sum1(geometry.corrected_area_terms(rho, z))
-    # the terms see the free area as a symbol first: if the energy is linear in it
-    # with a coefficient of p alone, its Hessian can come from kernels.py
-    area = ca.SX.sym("free_area")
-    names, exprs = _term_expressions(terms, {"k": k, "w": w, "s": s, "b": b},
+    # the terms see the free area (and the first moment) as symbols first: if the energy
+    # is linear in them with coefficients of p alone, its Hessian can come from kernels.py
+    area, moment = ca.SX.sym("free_area"), ca.SX.sym("moment")
+    gravity = any("moment" in term.needs for term in model_terms(terms))
+    names, exprs = _term_expressions(terms, psym,
                                      {"a": a, "h": h, "R": R, "dV": dV, "rho0_sq": rho0_sq,
-                                      "free_area": area})
+                                      "free_area": area, "moment": moment,
+                                      "cap_moment": geometry.cap_moment(h, R)})
     f_area = sum(exprs[1:], exprs[0])
-    weight = ca.jacobian(f_area, area)
-    terms_out = ca.substitute(exprs, [area], [free_area])
+    sums, values = [area], [free_area]
+    if gravity:
+        sums.append(moment)
+        values.append(math.pi * ca.sum1(geometry.corrected_moment_terms(rho, z)))
+    weights = [ca.jacobian(f_area, sym) for sym in sums]
+    terms_out = ca.substitute(exprs, sums, values)
     volume = math.pi * ca.sum1(geometry.corrected_volume_terms(rho, z))
     # segment lengths relative to their mesh fraction; times n for an O(1) Jacobian
     rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * frac)) ** 2)
@@ -149,19 +157,19 @@ def xec_problem(n: int = 200, grading: float = 0.0, terms=None,
     for name in XEC_INEQUALITIES:
         ubg[layout.g_blocks[name]] = np.inf
     x = ca.vertcat(rho_free, z_free, h, R, a, dV)
-    p = ca.vertcat(k, w, s, b)
+    p = ca.vertcat(*[psym[name] for name in names_p])
     lbx, ubx = _bounds(layout, dict.fromkeys(layout.blocks, 0.0), {}, terms)
     split = None
-    if not ca.depends_on(weight, ca.vertcat(area, x)):
+    if not any(ca.depends_on(weight, ca.vertcat(*sums, x)) for weight in weights):
         # the same without the profile sums (their Hessian comes from kernels.py)
-        f_rest = ca.substitute(f_area, area, ca.SX(0.0))
+        f_rest = ca.substitute(f_area, ca.vertcat(*sums), ca.DM.zeros(len(sums)))
         g_rest = ca.vertcat(*[g[name] if name != "volume" else ca.SX(-1.0)
                               for name in XEC_CONSTRAINTS])
-        split = (f_rest, g_rest, ca.Function("area_weight", [p], [weight]))
+        split = (f_rest, g_rest, ca.Function("area_weight", [p], weights))
     return NLP(
-        layout=layout, x=x, p=p, f=ca.substitute(f_area, area, free_area),
+        layout=layout, x=x, p=p, f=ca.substitute([f_area], sums, values)[0],
         g=ca.vertcat(*[g[name] for name in XEC_CONSTRAINTS]),
-        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=("k", "w", "s", "b"),
+        lbx=lbx, ubx=ubx, lbg=np.zeros(layout.ng), ubg=ubg, param_names=names_p,
         terms=ca.Function("xec_terms", [x, p], terms_out, ["x", "p"], names),
         hessian_split=split, custom_terms=_custom(terms), elastic=elastic_name(terms),
     )
