@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.measure import library as lib_mod, synthetic as syn
-
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
 pytest.importorskip("skimage")
 tifffile = pytest.importorskip("tifffile")
 
@@ -78,7 +78,7 @@ FIELDS = {
 
 @pytest.mark.parametrize("name", list(FIELDS))
 def test_every_whole_sphere_of_a_field_fits_and_every_cut_one_is_refused(name, library, model):
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     radii, gaps, first, shape, opts = FIELDS[name]
     px = 0.4
     spheres = layout(radii, gaps, first, px)
@@ -101,7 +101,7 @@ def test_every_whole_sphere_of_a_field_fits_and_every_cut_one_is_refused(name, l
 
 
 def test_a_field_of_one_material_gives_its_gamma_and_W(library, model):
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     from xec_nlp.measure.population import fit_population
     spheres = layout((10, 18, 30, 45), (0.5, 0.8, 0.4), None)
     img, _ = syn.render_field(spheres, 0.4, (260, 1250), rng=5, dust=4, tilt_deg=1.0)
@@ -112,7 +112,7 @@ def test_a_field_of_one_material_gives_its_gamma_and_W(library, model):
 
 
 def test_touching_and_floating_objects_are_refused_in_their_rows(library, model):
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     a, b = layout((20, 20), (0.0,), None)
     b = (b[0], b[1], b[2] - 4.0)                  # feet overlapping: one outline, two tops
     c = layout((15,), (), a[2] + 160.0)[0]
@@ -132,7 +132,7 @@ def test_a_sphere_whose_foot_is_below_the_frame_is_cut_by_the_bottom_border(libr
     """A tilted glass that leaves the frame through its bottom border: the sphere standing
     there has its contact out of the frame, and says so (it had read as "not standing on
     the glass"); the whole one on the glass in the frame fits."""
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     spheres = layout((20,), (), None) + layout((15,), (), 470.0)
     img, _ = syn.render_field(spheres, 0.4, (240, 1250), rng=4, tilt_deg=-4.0, glass_row=0.85)
     whole, cut = fit_field(img, 0.4, library, model=model).spheres
@@ -145,7 +145,7 @@ def test_a_turned_view_whose_tilted_glass_leaves_the_side_border(quarter_turns, 
     """Glass along a side border, tilted so that it leaves the frame through a corner:
     that border is partly air, the view is not seen as turned, and no glass band lies
     along the bottom.  Read turned by a quarter, both spheres fit."""
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     spheres = layout((20, 15), (1.0,), None)
     img, _ = syn.render_field(spheres, 0.4, (240, 1250), rng=4, tilt_deg=-4.0, glass_row=0.85)
     result = fit_field(np.rot90(img, quarter_turns), 0.4, library, model=model)
@@ -157,7 +157,7 @@ def test_a_turned_view_whose_tilted_glass_leaves_the_side_border(quarter_turns, 
 
 # the issue's table: views whose fits had gone wrong
 def test_two_whole_spheres_of_two_materials(library, model):
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     spheres = [(truth(3.0, 1.85), 25.0, 70.0), (truth(1.44, 1.85), 12.0, 200.0)]
     img, _ = syn.render_field(spheres, 0.2, (320, 1300), rng=2)
     result = fit_field(img, 0.2, library, model=model)
@@ -170,7 +170,7 @@ def test_a_field_whose_glass_band_has_bright_streaks(library, model, textured_ba
     """Streaks reaching the side borders cut the glass band into layers: the one at the
     bottom was read as the glass, and every sphere as a layer across the frame, cut by
     its borders.  The band is what is not air (air reaches the top border)."""
-    from xec_nlp.measure.field_fit import fit_field
+    from xec_nlp.measure.fit.field import fit_field
     spheres = [(truth(0.12 * R0, 1.8), R0, x) for R0, x in ((15.0, 40.0), (20.0, 110.0), (12.0, 175.0))]
     img, true = syn.render_field(spheres, 0.2, (400, 1100), rng=2, glass_row=0.75)
     row = true[1]["axis_px"][1]
@@ -183,7 +183,7 @@ def test_a_field_whose_glass_band_has_bright_streaks(library, model, textured_ba
 
 
 def test_a_view_with_its_apex_clipped_by_the_top_border(library, model):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     prof = truth(3.0, 1.8)
     img, _ = syn.render_side_view(prof, 30.0, 0.25, rng=4, glass=(0.8, 0.8))
     margin_px = int(round(0.35 * 30.0 / 0.25))    # the renderer's margin above the apex
@@ -195,7 +195,7 @@ def test_a_view_with_its_apex_clipped_by_the_top_border(library, model):
 
 
 def test_a_view_turned_by_90_degrees(library, model):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     img, _ = syn.render_side_view(truth(3.0, 1.8), 25.0, 0.2, rng=1, glass=(0.8, 0.8))
     for turns in (1, -1):
         fit = fit_image(np.rot90(img, turns), 0.2, library, model=model)
@@ -205,7 +205,7 @@ def test_a_view_turned_by_90_degrees(library, model):
 
 @pytest.mark.parametrize("angle", [30, 70, 110, 150])
 def test_liquid_drops_fit_their_young_angle_and_k_is_a_bound(angle, library, model):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     img, _ = syn.render_side_view(syn.liquid_cap(angle), 20.0, 0.2, rng=angle, psf_px=1.5)
     fit = fit_image(img, 0.2, library, model=model)
     assert abs(math.degrees(math.acos(fit.w - 1)) - angle) < 1.0, fit.w
@@ -237,7 +237,7 @@ MISFITS = {
 
 @pytest.mark.parametrize("name", list(MISFITS))
 def test_shapes_the_model_does_not_make_are_within_3_sigma_or_warned(name, library, model):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     make, k, w, R0, px = MISFITS[name]
     fit = fit_image(make(), px, library, model=model)
     errors = [abs(fit.w - w) / fit.w_std, abs(fit.R0 - R0) / fit.R0_std]
@@ -252,7 +252,7 @@ def test_shapes_the_model_does_not_make_are_within_3_sigma_or_warned(name, libra
 def test_stiff_sphere_is_within_its_sigmas_over_noise_draws(library, model):
     """The issue's k = 150, w = 1.8, R0 = 20 um at 0.16 um/px, PSF 1 px: w had come out
     1.826-1.829 +- 0.005-0.008 (4-5 sigma) without a word."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     prof = truth(150.0, 1.8)
     for seed in range(3):
         img, _ = syn.render_side_view(prof, 20.0, 0.16, rng=seed, psf_px=1.0, glass=(0.8, 0.8))
@@ -278,7 +278,7 @@ def _imagej(path, frames, px, dt=None):
 
 
 def test_microscope_metadata_give_the_pixel_size_and_the_times():
-    from xec_nlp.measure.microscope import open_recording
+    from xec_nlp.measure.read.files import open_recording
     import tempfile
     import os
     with tempfile.TemporaryDirectory() as tmp:
@@ -322,7 +322,7 @@ def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path)
 def test_a_stack_labelled_as_channels_is_refused_with_the_fix(tmp_path):
     """tifffile.imwrite(..., imagej=True) of a (frames, rows, cols) array without axes
     labels it channels: the file is refused, saying how to label the frames."""
-    from xec_nlp.measure.microscope import open_recording
+    from xec_nlp.measure.read.files import open_recording
     frames = np.zeros((3, 40, 60), dtype=np.uint8)
     tifffile.imwrite(tmp_path / "channels.tif", frames, imagej=True)
     with pytest.raises(ValueError, match=r"axes CYX .* 3 channels are frames .*'axes': 'TYX'"):
@@ -363,7 +363,7 @@ def test_a_sphere_starts_only_from_a_fit_near_it_in_the_last_frame():
     """Warm starts in a stack: from the previous frame's sphere nearest to this one, and
     only if it lies within its own radius; a sphere that came into view far from every
     fitted one starts from the library (it had started from its neighbour's fit)."""
-    from xec_nlp.measure.field_fit import FieldFit, SphereResult, _nearest
+    from xec_nlp.measure.fit.field import FieldFit, SphereResult, _nearest
     fit = type("Fit", (), {"R0": 10.0})()               # 10 um at 0.2 um/px: 50 px
     previous = FieldFit([SphereResult(1, 100.0, 50.0, fit)], 0.2)
     assert _nearest(previous, (130.0, 52.0)) is fit
@@ -418,7 +418,7 @@ def test_a_sphere_cut_at_one_side_of_a_tilted_view_does_not_invert_it():
     large sphere cut by the left border and the glass tilted, the air's count there and
     the tilt made dark spheres on dark glass read as bright objects on dark air, and the
     air between the spheres was fitted (k 5.55, w 1.99 for 5.02, 1.72)."""
-    from xec_nlp.measure import segment
+    from xec_nlp.measure.read import segment as segment
     px = 0.298
     big, small = truth(5.92, 1.72), truth(5.02, 1.72)
     img, _ = syn.render_field([(big, 29.89, -8.41), (small, 25.37, 117.18)], px, (400, 718),
@@ -437,7 +437,7 @@ def test_a_sphere_cut_at_one_side_of_a_tilted_view_does_not_invert_it():
 def test_spheres_cut_at_both_sides_of_a_field_do_not_invert_it():
     """With spheres cut by both side borders the frame's sides show no plain band; the
     glass between the spheres (two stretches on one line) tells the phases apart."""
-    from xec_nlp.measure import segment
+    from xec_nlp.measure.read import segment as segment
     spheres = [(truth(k, 1.8635), R0, x) for k, R0, x in
                ((4.041, 34.1, 20.49), (4.128, 34.84, 153.65), (2.095, 17.69, 256.03),
                 (1.751, 14.78, 340.56))]

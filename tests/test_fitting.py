@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.measure import attempt, fit as fitting_fit, library as fitting_lib, synthetic as syn
-
-
+from xec_nlp.measure.fit import attempt as attempt
+from xec_nlp.measure.fit import profile as fitting_fit
+from xec_nlp.measure.fit import library as fitting_lib
+from xec_nlp.testing import synthetic as syn
 @pytest.fixture(scope="module")
 def library():
     return fitting_lib.build_library(np.geomspace(0.1, 100, 30), np.linspace(1.5, 1.95, 8), n=200)
@@ -191,7 +192,7 @@ def test_geometric_jacobian_matches_central_differences(model):
     differences of the residuals on a tilted, shifted, noisy edge.  Points whose nearest
     segment switches within the step (the fold at the axis, the contact corner) are
     non-smooth and may differ: at most 2 % of them."""
-    from xec_nlp.measure import objective
+    from xec_nlp.measure.fit import objective as objective
     sol = model.solve(3.0, 1.8, b=9.0)
     x, z = syn.synthetic_edge(sol.profile, R0=25.0, noise=0.05, rng=3)
     pts = np.column_stack([x + 0.7, z + 0.1])
@@ -216,7 +217,7 @@ def test_points_whose_nearest_point_is_the_contact_are_inside(model):
     segments share.  Those points are inside the object (negative distance) whichever
     segment the tie picks; by one segment's direction the sign had flipped between two
     solves 1e-8 apart (a Jacobian column of 1e5 on pyDSA's photo for one near 0)."""
-    from xec_nlp.measure import objective
+    from xec_nlp.measure.fit import objective as objective
     curve = objective.extended(model.solve(1e-3, 0.35, b=3e-3).profile)
     rho0 = curve[1, 0]
     assert curve[2, 0] > rho0                     # the profile leaves the glass outwards

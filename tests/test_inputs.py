@@ -88,13 +88,13 @@ def test_continuation_over_huge_ranges_does_not_overflow():
 
 @pytest.fixture(scope="module")
 def small_library():
-    from xec_nlp.measure import library as lib_mod
+    from xec_nlp.measure.fit import library as lib_mod
     return lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=60)
 
 
 @pytest.fixture(scope="module")
 def sphere_edge():
-    from xec_nlp.measure import synthetic as syn
+    from xec_nlp.testing import synthetic as syn
     sol = xec_nlp.solve_xec(3.0, 1.8, b=4.81 * 3.0, n=200)
     return sol, syn.synthetic_edge(sol.profile, R0=25.0, noise=0.003, rng=1)
 
@@ -136,7 +136,7 @@ def test_dense_and_huge_point_sets_are_thinned_to_what_the_fit_needs(small_libra
     and 5 GB."""
     import time
 
-    from xec_nlp.measure import synthetic as syn
+    from xec_nlp.testing import synthetic as syn
     sol = xec_nlp.solve_xec(3.0, 1.8, b=4.81 * 3.0, n=200)
     model = xec_nlp.XECModel(n=60)
     x, z = syn.sample_edge(sol.profile, 25.0, sphere_points=20000, glass_points=833, rng=1)
@@ -177,8 +177,9 @@ def test_a_sphere_hanging_under_the_glass_is_fitted_like_one_standing_on_it():
     """The contrast had been read off the top rows: a dark glass at the top made the view
     'inverted' and biased k by 7 sigmas."""
     pytest.importorskip("skimage")
-    from xec_nlp.measure import library as lib_mod, synthetic as syn
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit import library as lib_mod
+    from xec_nlp.testing import synthetic as syn
+    from xec_nlp.measure.fit.view import fit_image
     lib = lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=100)
     model = xec_nlp.XECModel(n=100)
     sol = xec_nlp.solve_xec(3.0, 1.85, b=lib.b_over_k * 3.0, n=400)

@@ -20,7 +20,10 @@ from xec_nlp._compat import MOVED, XECDeprecationWarning
 
 PACKAGE = pathlib.Path(xec_nlp.__file__).parent
 RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "workers": 0, "model": 1, "transcribe": 2,
-         "solve": 3, "analyse": 4, "measure": 5, "plotting": 5, "cli": 6, "_compat": 7}
+         "solve": 3, "analyse": 4, "measure": 5, "plotting": 5, "testing": 5, "cli": 6, "_compat": 7}
+#: the stages of the measurement room, in the order the data walks them (a stage imports
+#: only its own and earlier ones)
+STAGES = {"read": 0, "edge": 1, "fit": 2, "population": 3, "batch": 3}
 MAX_LINES = 400
 
 # the public names of the flat modules before the subpackages (read off the last flat release)
@@ -64,6 +67,23 @@ OLD_NAMES = {
     "fitting": ["LevelledEdge", "ProfileFit", "ProfileLibrary", "build_library", "curve_distance",
                 "default_library", "fit_profile", "level_edge", "render_side_view", "resample",
                 "sample_edge", "similarity", "synthetic_edge"],
+    # the measurement room's modules before its stages (release 0.1)
+    "measure.image": ["edges_from_image", "fit_image", "fit_edge_map", "EdgeMap", "air_side",
+                      "check_pixel_size", "CONTACT_MASK_PX"],
+    "measure.edges": ["LevelledEdge", "level_edge", "level_on_line", "near_contacts", "thinned"],
+    "measure.segment": ["load_image", "segment", "phases", "contour_points", "quarter_turns"],
+    "measure.field": ["read_field", "Field", "FieldObject", "object_points"],
+    "measure.field_fit": ["fit_field", "FieldFit", "SphereResult"],
+    "measure.microscope": ["open_recording", "Recording"],
+    "measure.substrate": ["find_substrate", "circle_fit"],
+    "measure.glass": ["glass_shift", "glass_moved"],
+    "measure.contact": ["contact_angles", "side_angle"],
+    "measure.objective": ["Objective", "residuals", "levenberg_marquardt"],
+    "measure.library": ["ProfileLibrary", "build_library", "default_library"],
+    "measure.start": ["library_starts"],
+    "measure.attempt": ["fit_from", "MISFIT_LIMIT"],
+    "measure.uncertainty": ["covariance", "k_upper_bound"],
+    "measure.synthetic": ["render_side_view", "render_field", "sample_edge", "synthetic_edge"],
 }
 OLD_ALL = ["Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError", "TEAModel",
            "XECModel", "solve_tea", "solve_xec", "continuation", "continuation_grid", "Sweep",
@@ -137,12 +157,34 @@ def test_imports_run_down_the_rooms_and_never_in_a_circle():
             visit(node)
 
 
+def _stage(module):
+    parts = module.split(".")
+    return STAGES.get(parts[2]) if len(parts) > 2 and parts[1] == "measure" else None
+
+
+def test_the_measurement_room_is_walked_in_its_stages():
+    """read -> edge -> fit -> population, batch: no stage imports a later one (lazy
+    imports count), and every module of measure/ is in a stage."""
+    modules = _modules()
+    graph = {name: _imports(name, path, modules) for name, path in modules.items()}
+    inside = [m for m in modules if m.startswith("xec_nlp.measure.")]
+    assert inside and all(_stage(m) is not None for m in inside), \
+        [m for m in inside if _stage(m) is None]
+    backward = [(a, b) for a in inside for b in graph[a]
+                if _stage(b) is not None and _stage(b) > _stage(a)]
+    assert not backward, f"a stage imports a later one: {backward}"
+    # not vacuous: the fit does import the edge stage, the edge stage the read stage
+    assert "xec_nlp.measure.edge.levelled" in graph["xec_nlp.measure.fit.profile"]
+    assert "xec_nlp.measure.read.segment" in graph["xec_nlp.measure.edge.edge_map"]
+    assert _stage("xec_nlp.measure.fit.view") > _stage("xec_nlp.measure.edge.edge_map")
+
+
 def test_the_layer_check_sees_a_circle_and_an_upward_import():
     """The checks above would fail on a bad edge (they are not vacuous)."""
     modules = _modules()
     graph = {name: _imports(name, path, modules) for name, path in modules.items()}
     assert "xec_nlp.model.terms" in graph["xec_nlp.transcribe.profile"]
-    assert "xec_nlp.solve.xec_model" in graph["xec_nlp.measure.fit"]
+    assert "xec_nlp.solve.xec_model" in graph["xec_nlp.measure.fit.profile"]
     assert _rank("xec_nlp.model.params") < _rank("xec_nlp.solve.api")
 
 
@@ -161,8 +203,9 @@ def test_only_the_image_room_imports_scikit_image_and_only_figures_import_matplo
                  for a in node.names}
         roots |= {node.module.split(".")[0] for node in ast.walk(tree)
                   if isinstance(node, ast.ImportFrom) and node.module and not node.level}
-        if "skimage" in roots:
-            assert name.startswith("xec_nlp.measure."), name
+        if roots & {"skimage", "tifffile", "bioio", "imageio", "av"}:
+            # the file readers and scikit-image: the read stage (and the test renderer)
+            assert name.startswith(("xec_nlp.measure.read.", "xec_nlp.testing.")), name
         if "matplotlib" in roots:
             assert name.startswith(("xec_nlp.plotting", "xec_nlp.cli.")), name
 

@@ -1,7 +1,7 @@
 """Measurement: edge ingestion, image edges, fits with honest errors, populations.
 
 Test data come from two generators that share no code with the fit
-(xec_nlp.measure.synthetic): edge points sampled the way detectors give them,
+(xec_nlp.testing.synthetic): edge points sampled the way detectors give them,
 and rendered brightfield images.  Profiles are solved at n = 400; the fits
 use n = 100 models, so the data are not the fit's own discretisation.
 """
@@ -13,8 +13,10 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from xec_nlp.measure import edges, library as lib_mod, synthetic as syn
-from xec_nlp.measure.fit import fit_profile
+from xec_nlp.measure.edge import levelled as edges
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.fit.profile import fit_profile
 from xec_nlp.measure.population import fit_population
 
 pytest.importorskip("skimage")
@@ -146,7 +148,7 @@ IMAGE_CASES = [
 
 @pytest.mark.parametrize("k, w, R0, ps, kw", IMAGE_CASES)
 def test_rendered_images_fit_within_tolerance(k, w, R0, ps, kw, library, model, tmp_path):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     img, info = syn.render_side_view(truth(k, w), R0, ps, rng=7, **kw)
     path = tmp_path / "view.png"
     from skimage import io
@@ -165,7 +167,7 @@ def test_rendered_images_fit_within_tolerance(k, w, R0, ps, kw, library, model, 
 
 
 def test_edge_map_of_an_image_without_glass_says_so():
-    from xec_nlp.measure.image import edges_from_image
+    from xec_nlp.measure.edge.edge_map import edges_from_image
     img = np.full((200, 300), 220, np.uint8)
     rr, cc = np.mgrid[0:200, 0:300]
     img[(rr - 100) ** 2 + (cc - 150) ** 2 < 60**2] = 20
@@ -196,7 +198,7 @@ REAL = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "real-image
 def test_real_photographs():
     """The edge map reproduces the published angles within 3 degrees, and says
     so when a photo shows no flat substrate (read beside the checkout, never copied)."""
-    from xec_nlp.measure.image import edges_from_image
+    from xec_nlp.measure.edge.edge_map import edges_from_image
     published = {"opendrop_drop_on_surface.png": (124.4, 127.2), "pydsa_core_image.bmp": (85.1, 85.9),
                  "opendropml_113.98.bmp": (113.98, 113.98)}
     for name, ref in published.items():
@@ -213,7 +215,7 @@ def test_pydsas_drop_is_fitted_standing_on_its_grey_band(library, model):
     air above the band says which side the drop is on.  Its 85-degree angle (pyDSA's spline
     fit) is then within the fit's error bar, which the misfit (a drop flattened by its
     weight: no shape of this model) widens."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     fit = fit_image(os.path.join(REAL, "pydsa_core_image.bmp"), 2.0, library, model=model)
     assert fit.edge.z_down is False and "misfit" in fit.flags
     assert abs(fit.w - (1 + math.cos(math.radians(85.5)))) <= 2.5 * fit.w_std < 0.3, (fit.w, fit.w_std)
@@ -226,7 +228,7 @@ def test_a_glass_band_with_bright_streaks_is_levelled_on_its_top(library, model,
     within three of the wavy line's 7.5 px bands: k = 0.46 (k_bound, misfit) for 3.
     Waves that come within 4 px of the top (their line's band 12 px) are still taken
     for the glass: that fit is wrong, and flagged so."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     img, true = syn.render_side_view(truth(3.0, 1.85), 25, 0.2, rng=3, psf_px=1.5)
     row = true["glass_row"][1]
     view = textured_band(img, row, np.random.default_rng(1), phase=row)
@@ -240,8 +242,8 @@ def test_a_glass_band_with_bright_streaks_is_levelled_on_its_top(library, model,
 
 def test_the_air_side_of_the_glass_line_is_read_off_the_image():
     """Standing, hanging, and no step in grey across the line: False, True, None."""
-    from xec_nlp.measure.image import air_side, edges_from_image
-    from xec_nlp.measure.segment import load_image, phases
+    from xec_nlp.measure.edge.edge_map import air_side, edges_from_image
+    from xec_nlp.measure.read.segment import load_image, phases
     img, _ = syn.render_side_view(truth(3.0, 1.85), 25, 0.2, rng=3, psf_px=1.5)
     for view, hanging in ((img, False), (np.flipud(img), True)):
         emap = edges_from_image(view, 0.2, z_down=None)
@@ -294,7 +296,7 @@ def test_stiff_sphere_images_over_noise_draws(library, model):
     """k = 150 from images, six noise draws: within the tolerances every time,
     and the mean w error within 2 of the median sigma (with the default contact
     mask of 2 px; an 8 px one biased it by -2.5 sigmas, README)."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     prof = truth(150.0, 1.7)
     errors, sigmas = [], []
     for seed in range(6):
@@ -313,7 +315,7 @@ def test_reflection_in_the_glass_is_fitted(library, model):
     the glass's); with the glass points moved to the glass's own step the fit is
     within the tolerances (it was w +0.14 at k = 150 without, -0.41 with the
     contact mask alone)."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     for k, w in ((150.0, 1.7), (3.0, 1.85)):
         img, _ = syn.render_side_view(truth(k, w), 40.0, 0.2, rng=1, psf_px=1.5, reflection=True,
                                       bits=16)
@@ -333,7 +335,7 @@ def test_grey_glass_edge_is_moved_to_its_own_step():
     """Traced glass line against the rendered one: 1.2 px low in grey glass (with
     the reflection), within 0.25 px once moved by glass_shift; a glass as dark as
     the sphere is not moved."""
-    from xec_nlp.measure.image import edges_from_image
+    from xec_nlp.measure.edge.edge_map import edges_from_image
     prof = truth(30.0, 1.85)
     for reflection in (False, True):
         img, tr = syn.render_side_view(prof, 40.0, 0.2, rng=3, psf_px=1.5, reflection=reflection,
@@ -356,7 +358,7 @@ def test_small_spheres_in_pixels(library, model):
     tolerances and 2.5 sigmas.  With every edge point in the fit w is off by
     +0.06 at k = 30 (3.8 sigmas, README); the contact mask, capped at 5 % of
     R0, removes it."""
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     for k, w in ((30.0, 1.9), (3.0, 1.85)):
         prof = truth(k, w)
         for seed in range(2):
@@ -370,7 +372,7 @@ def test_small_spheres_in_pixels(library, model):
 def test_moving_the_glass_keeps_the_sphere_where_it_is():
     """glass_moved shifts the levelled frame with the glass: the sphere's points
     map back to the same input positions, the glass points up by the shift."""
-    from xec_nlp.measure.glass import glass_moved
+    from xec_nlp.measure.edge.glass import glass_moved
     x, z = syn.synthetic_edge(truth(3.0, 1.85), R0=30.0, tilt_deg=2.0, rng=0)
     edge = edges.level_edge(x, z)
     shift = np.where(edge.on_substrate, 0.3, 0.0)
@@ -387,7 +389,7 @@ def test_batch_passes_the_contact_mask(library, model, tmp_path):
     """fit_file(contact_mask_px=0) is fit_image(contact_mask_px=0), not the default."""
     from skimage import io
     from xec_nlp.measure.batch import fit_file
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     img, _ = syn.render_side_view(truth(30.0, 1.9), 8.0, 0.3, rng=0, psf_px=1.5, bits=16)
     path = str(tmp_path / "small.png")
     io.imsave(path, img)
@@ -403,7 +405,7 @@ def test_fit_image_refuses_a_pixel_size_outside_1nm_to_1mm(library, tmp_path):
     pytest.importorskip("skimage")
     from skimage import io
     from xec_nlp.measure.batch import fit_file
-    from xec_nlp.measure.image import check_pixel_size, fit_image
+    from xec_nlp.measure.fit.view import check_pixel_size, fit_image
     img, _ = syn.render_side_view(truth(30.0, 1.9), 8.0, 0.3, rng=0, psf_px=1.5, bits=16)
     for size, unit in ((0.2e-6, 1e-6), (2e3, 1e-6), (0.3, 1e-12)):
         with pytest.raises(ValueError, match=r"pixel_size = .* outside 1 nm \.\. 1 mm"):

@@ -268,7 +268,8 @@ def test_table_writes_one_line_per_row_and_drops_only_a_torn_tail(tmp_path):
 @pytest.fixture(scope="module")
 def edges(tmp_path_factory):
     """Four edge files (and a small library) of known spheres, in two folders."""
-    from xec_nlp.measure import library as lib_mod, synthetic as syn
+    from xec_nlp.measure.fit import library as lib_mod
+    from xec_nlp.testing import synthetic as syn
     root = tmp_path_factory.mktemp("edges")
     lib = lib_mod.build_library(np.geomspace(1, 30, 6), [1.7, 1.8, 1.9], n=60)
     lib.save(root / "lib.npz")

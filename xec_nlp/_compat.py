@@ -34,8 +34,24 @@ MOVED = {
     "landscape": ("analyse.landscape",),
     "bands": ("analyse.bands",),
     "reference": ("analyse.reference",),
-    "fitting": ("measure.edges", "measure.fit", "measure.objective", "measure.library",
-                "measure.synthetic"),
+    "fitting": ("measure.edge.levelled", "measure.fit.profile", "measure.fit.objective",
+                "measure.fit.library", "testing.synthetic"),
+    # the measurement room before its stages (read, edge, fit)
+    "measure.microscope": ("measure.read.files",),
+    "measure.segment": ("measure.read.segment",),
+    "measure.field": ("measure.read.field",),
+    "measure.edges": ("measure.edge.levelled",),
+    "measure.substrate": ("measure.edge.substrate",),
+    "measure.glass": ("measure.edge.glass",),
+    "measure.contact": ("measure.edge.contact",),
+    "measure.image": ("measure.edge.edge_map", "measure.fit.view"),
+    "measure.objective": ("measure.fit.objective",),
+    "measure.library": ("measure.fit.library",),
+    "measure.start": ("measure.fit.start",),
+    "measure.attempt": ("measure.fit.attempt",),
+    "measure.uncertainty": ("measure.fit.uncertainty",),
+    "measure.field_fit": ("measure.fit.field",),
+    "measure.synthetic": ("testing.synthetic",),
 }
 
 

@@ -1,6 +1,6 @@
 """Where xec_nlp keeps what it builds once per machine.  Room: *utilities*.
 
-Profile libraries (:mod:`xec_nlp.measure.library`) and compiled derivative
+Profile libraries (:mod:`xec_nlp.measure.fit.library`) and compiled derivative
 kernels (:mod:`xec_nlp.transcribe.kernels`) live in ``$XEC_NLP_CACHE``, else
 ``$XDG_CACHE_HOME/xec_nlp``, else ``~/.cache/xec_nlp``.
 """

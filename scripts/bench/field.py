@@ -22,8 +22,8 @@ import warnings
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import library as lib_mod, synthetic as syn
-
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
 from .._shared import add_markdown_option, batch_walls, markdown_output, timed
 
 PX = 0.2          # um per pixel
@@ -73,9 +73,9 @@ def main(argv=None):
 def _reading_time(img):
     """Seconds to read one frame as fit_field reads a one-sphere view (the frame, then
     its edge map from the same segmentation), without fitting it."""
-    from xec_nlp.measure.field import read_field
-    from xec_nlp.measure.image import edges_from_image
-    from xec_nlp.measure.segment import load_image
+    from xec_nlp.measure.read.field import read_field
+    from xec_nlp.measure.edge.edge_map import edges_from_image
+    from xec_nlp.measure.read.segment import load_image
     t = time.perf_counter()
     fld = read_field(load_image(img))
     edges_from_image(img, PX, z_down=None, _phases=fld.first_phases)
@@ -83,9 +83,9 @@ def _reading_time(img):
 
 
 def run(args):
-    from xec_nlp.measure.image import fit_image
+    from xec_nlp.measure.fit.view import fit_image
     try:
-        from xec_nlp.measure.field_fit import fit_field
+        from xec_nlp.measure.fit.field import fit_field
     except ImportError:
         fit_field = None
     library = lib_mod.default_library(verbose=False)

@@ -14,9 +14,9 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import fit as fitting_fit, library as fitting, synthetic
-
-
+from xec_nlp.measure.fit import profile as fitting_fit
+from xec_nlp.measure.fit import library as fitting
+from xec_nlp.testing import synthetic as synthetic
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=200)

@@ -13,8 +13,10 @@ import warnings
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import library as lib_mod, synthetic as syn
-from xec_nlp.measure.image import edges_from_image, fit_image
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.edge.edge_map import edges_from_image
+from xec_nlp.measure.fit.view import fit_image
 
 from .._shared import batch_walls
 

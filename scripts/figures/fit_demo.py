@@ -11,9 +11,10 @@ import numpy as np
 
 import xec_nlp
 from xec_nlp import plotting
-from xec_nlp.measure import library as lib_mod, synthetic as syn
-from xec_nlp.measure.fit import fit_profile
-from xec_nlp.measure.image import fit_image
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.fit.profile import fit_profile
+from xec_nlp.measure.fit.view import fit_image
 from xec_nlp.measure.population import fit_population
 
 

@@ -21,8 +21,10 @@ import math
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import image as image_mod, library as lib_mod, synthetic as syn
-from xec_nlp.measure.image import CONTACT_MASK_PX, fit_image
+from xec_nlp.measure.fit import view as image_mod
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.fit.view import CONTACT_MASK_PX, fit_image
 
 #: (k, w, R0 [um], pixel [um], PSF [px])
 CASES = ((150.0, 1.7, 60.0, 0.35, 1.0), (150.0, 1.7, 60.0, 0.35, 1.5), (150.0, 1.7, 60.0, 0.35, 2.0),

@@ -12,9 +12,9 @@ import time
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import library as lib_mod
-from xec_nlp.measure import synthetic as syn
-from xec_nlp.measure.fit import fit_profile
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.fit.profile import fit_profile
 from xec_nlp.solve.meniscus_model import MeniscusModel
 from xec_nlp.model.params import b_over_k_from_poisson
 

@@ -1,5 +1,5 @@
 """The views whose fits had gone wrong (issue 19), fitted again: errors in sigmas, the
-misfit, the flags.  Rendered by ``xec_nlp.measure.synthetic`` (no code shared with
+misfit, the flags.  Rendered by ``xec_nlp.testing.synthetic`` (no code shared with
 the fit), profiles solved at n = 400, the default library and fit model.
 
     python -m scripts.reports.hard_views [--md PAGE]
@@ -11,8 +11,9 @@ import warnings
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure import library as lib_mod, synthetic as syn
-from xec_nlp.measure.field_fit import fit_field
+from xec_nlp.measure.fit import library as lib_mod
+from xec_nlp.testing import synthetic as syn
+from xec_nlp.measure.fit.field import fit_field
 
 from .._shared import add_markdown_option, markdown_output
 

@@ -7,7 +7,7 @@ the way an edge detector gives them.
 
 *Fields*: 2-5 spheres of one material (R0 8-60 um, gaps 0.2-2 R0) on one glass, drawn
 with matplotlib's ``Path.contains_points`` on a 4x finer grid (not
-``xec_nlp.measure.synthetic``): a glass of its own grey (0.15, 0.25 or 0.4 of the air),
+``xec_nlp.testing.synthetic``): a glass of its own grey (0.15, 0.25 or 0.4 of the air),
 a sphere grey of 0.1-0.35, a bright lens spot inside some spheres, a bright halo around
 the dark phase in some, Gaussian blur of 0.7-2 px, Poisson noise, light falling off by up
 to 40 %, tilt of -3..3 degrees, 8, 12 or 16 bit, 0.1-0.3 um a pixel, and the frame
@@ -28,9 +28,9 @@ import warnings
 import numpy as np
 
 import xec_nlp
-from xec_nlp.measure.field_fit import fit_field
-from xec_nlp.measure.fit import fit_profile
-from xec_nlp.measure.library import default_library
+from xec_nlp.measure.fit.field import fit_field
+from xec_nlp.measure.fit.profile import fit_profile
+from xec_nlp.measure.fit.library import default_library
 
 from .._shared import add_markdown_option, markdown_output
 

@@ -16,9 +16,9 @@ import warnings
 
 import numpy as np
 
-from xec_nlp.measure.field_fit import fit_field
-from xec_nlp.measure.image import edges_from_image
-from xec_nlp.measure.library import default_library
+from xec_nlp.measure.fit.field import fit_field
+from xec_nlp.measure.edge.edge_map import edges_from_image
+from xec_nlp.measure.fit.library import default_library
 
 from .._shared import add_markdown_option, markdown_output
 

@@ -269,11 +269,13 @@ def _apex_radius(theta, bond, volume):
             return v - volume
         lo = hi = math.log(cap)
         f_lo = f_hi = f(lo)
+        step = math.log(2.0)
         while f_lo > 0:
-            lo -= math.log(2.0)
+            lo -= step
             f_lo = f(lo)
-        while f_hi < 0:
-            hi += math.log(2.0)
+        while f_hi < 0:             # puddles: b grows like exp(sqrt(Bo) rho0)
+            lo, hi = hi, hi + step
+            step *= 2.0
             f_hi = f(hi)
         if lo == hi:
             return cap, 1

@@ -63,7 +63,7 @@ def _fit_parser():
 
 def _library(parser, path):
     """The profile library to start from: ``path`` (checked) or the cached default."""
-    from ..measure import library as lib_mod
+    from ..measure.fit import library as lib_mod
     if not path:
         return lib_mod.default_library()
     if not os.path.exists(path):
@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     from ..measure.population import fit_population
     parser = _fit_parser()
     args = parser.parse_args(argv)
-    from ..measure import segment
+    from ..measure.read import segment
     try:
         import scipy.spatial  # noqa: F401  (edge ingestion)
     except ImportError:
@@ -130,7 +130,7 @@ def main(argv=None) -> int:
     if args.pixel_size is not None and not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error(f"--pixel-size = {args.pixel_size} must be > 0 (in --unit)")
     if images and args.pixel_size is not None:
-        from ..measure.image import check_pixel_size
+        from ..measure.fit.view import check_pixel_size
         try:                 # the fit's own check, said in CLI terms before any file is read
             check_pixel_size(args.pixel_size, UNITS[args.unit])
         except ValueError:
@@ -237,7 +237,7 @@ def _draw(res, out, overlays, tiles):
         return
     name = os.path.join(out, overlays[res.path])
     if res.fields:
-        from ..measure.microscope import open_recording
+        from ..measure.read.files import open_recording
         rec = open_recording(res.path)
         frame, ff = res.fields[-1]
         image = rec.frame(frame if frame != "" else 0)

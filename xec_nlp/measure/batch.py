@@ -3,7 +3,7 @@
 Room: *measurement* (batch).  Each file is an image (PNG, TIFF, BMP, JPEG; a
 multi-page TIFF is a stack of frames) or a CSV of edge points (columns ``x, z``).
 An image is a field of view: one row per object in it
-(:func:`~xec_nlp.measure.field_fit.fit_field`), per frame for a stack, each frame
+(:func:`~xec_nlp.measure.fit.field.fit_field`), per frame for a stack, each frame
 warm-started from the last.  Files are fitted on any ``concurrent.futures.Executor``
 (a process pool, a Dask ``distributed`` client's ``client.get_executor()``, or none:
 in this process, where a stack's rows are written frame by frame), and the rows are
@@ -101,8 +101,8 @@ def _pixel_size(recording, pixel_size, length_unit):
 
 
 def _fit_recording(path, library, pixel_size, length_unit, options, done_frames, on_rows):
-    from .field_fit import fit_field
-    from .microscope import open_recording
+    from .fit.field import fit_field
+    from .read.files import open_recording
     rec = open_recording(path)
     px, source = _pixel_size(rec, pixel_size, length_unit)
     out = FileResult(path, [])
@@ -146,10 +146,10 @@ def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_
     """Fit one file: an image (every object of every frame; ``pixel_size`` in units of
     ``length_unit`` metres, default: the file's ImageJ or OME-TIFF metadata) or a CSV of
     edge points in that unit.  ``contact_mask_px``: see
-    :func:`~xec_nlp.measure.image.fit_image` (None for its default); ``done_frames``:
+    :func:`~xec_nlp.measure.fit.view.fit_image` (None for its default); ``done_frames``:
     frames of a stack to skip; ``on_rows``: called with each frame's rows as they come.
     Bad input becomes an error row, never an exception."""
-    from .fit import fit_profile
+    from .fit.profile import fit_profile
     path = str(path)
     options = {"gamma": gamma}
     if contact_mask_px is not None:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.params import positive
-from .fit import ProfileFit
+from .fit.profile import ProfileFit
 
 
 @dataclass

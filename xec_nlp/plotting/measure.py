@@ -24,15 +24,15 @@ def plot_edge_map(edge_map, image=None, ax=None, fit=None):
 
     Parameters
     ----------
-    edge_map : xec_nlp.measure.image.EdgeMap
+    edge_map : xec_nlp.measure.edge.edge_map.EdgeMap
     image : array_like or path, optional
         Drawn underneath, in pixel coordinates.
-    fit : xec_nlp.measure.fit.ProfileFit, optional
+    fit : xec_nlp.measure.fit.profile.ProfileFit, optional
         Its sphere and glass drawn over the edge.
     """
     ax = _axes(ax, figsize=(7, 4.5))
     if image is not None:
-        from ..measure.segment import load_image
+        from ..measure.read.segment import load_image
         ax.imshow(load_image(image), cmap="gray", vmin=0, vmax=1)
     px = edge_map.to_pixels(edge_map.points)
     ax.plot(px[:, 0], px[:, 1], ".", ms=1.2, color="tab:cyan", label="edge points")
@@ -98,7 +98,7 @@ def _plain_log_ticks(ax):
 
 
 def _turned(image, rotation):
-    from ..measure.segment import load_image
+    from ..measure.read.segment import load_image
     img = load_image(image)
     return np.rot90(img, rotation) if rotation else img
 
@@ -119,7 +119,7 @@ def plot_field(field_fit, image=None, ax=None):
 
     Parameters
     ----------
-    field_fit : xec_nlp.measure.field_fit.FieldFit
+    field_fit : xec_nlp.measure.fit.field.FieldFit
     image : array_like or path, optional
         The view, drawn underneath (turned as the fit turned it: glass at the bottom).
     """
@@ -240,7 +240,7 @@ def plot_contact_sheet(tiles, title=None, columns=8):
 def plot_time_series(fits, length_unit_name="um"):
     """A stack's spheres over time: cap height h / R0, contact radius and foot volume
     (``dV / V0``) against the frame's time (or number), one line per sphere.  ``fits``:
-    the :class:`~xec_nlp.measure.fit.ProfileFit` of every frame (with ``frame`` and
+    the :class:`~xec_nlp.measure.fit.profile.ProfileFit` of every frame (with ``frame`` and
     ``sphere`` set, and ``time_s`` where the file has it).  Returns the figure."""
     import matplotlib.pyplot as plt
     fig, axs = plt.subplots(1, 3, figsize=(10, 3.0))

@@ -2,9 +2,9 @@
 
 On either side, a circle fitted to the edge within a quarter of the base width
 of the contact point, intersected with the glass line, the angle measured inside
-the object (:func:`contact_angles`); :func:`~xec_nlp.measure.image.edges_from_image`
+the object (:func:`contact_angles`); :func:`~xec_nlp.measure.edge.edge_map.edges_from_image`
 also reports their change for a one-pixel shift of the glass line.  Reads a
-:class:`~xec_nlp.measure.edges.LevelledEdge` only: no pixels, no model.
+:class:`~xec_nlp.measure.edge.levelled.LevelledEdge` only: no pixels, no model.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .edges import LevelledEdge, connected_components
+from .levelled import LevelledEdge, connected_components
 from .substrate import circle_fit, kdtree
 
 

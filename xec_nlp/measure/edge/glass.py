@@ -1,7 +1,7 @@
 """A glass lighter than the sphere: where its own edge is.  Room: *measurement* (images).
 
 The outline of a side view is traced at the grey half-way between air and the
-*sphere* (:mod:`xec_nlp.measure.image`); a glass of another grey (a grey glass
+*sphere* (:mod:`xec_nlp.measure.edge.edge_map`); a glass of another grey (a grey glass
 with the sphere's reflection in it) has its own step elsewhere, so its traced
 edge sits about a pixel low.  :func:`glass_shift` measures by how much, point
 by point; :func:`glass_moved` moves the glass points and the levelled frame
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .edges import LevelledEdge
+from .levelled import LevelledEdge
 
 
 #: a level mismatch moves a blurred step by a fraction of the blur: a larger

@@ -10,7 +10,7 @@ Nothing here solves the model or reads an image.
 
 Method
 ------
-1-2. *Length weights and the glass line*: see :mod:`xec_nlp.measure.substrate`.
+1-2. *Length weights and the glass line*: see :mod:`xec_nlp.measure.edge.substrate`.
 3. *Orientation.*  The sphere is the side of the line with the edge length:
    if that is below, the input had ``z`` pointing down (image rows) and is
    flipped (``z_down=True`` or ``False`` forces it).
@@ -192,7 +192,7 @@ def level_edge(x, z, *, z_down: bool | None = None, max_tilt_deg: float = 8.0, r
 def level_on_line(x, z, tilt, offset, sigma) -> LevelledEdge:
     """Level edge points (z up) on a glass line found elsewhere: ``tilt`` [rad] and
     ``offset`` (a point on the line) in the frame of the points, ``sigma`` the glass's
-    scatter about it (a field of view's line, :mod:`~xec_nlp.measure.field`).  The
+    scatter about it (a field of view's line, :mod:`~xec_nlp.measure.read.field`).  The
     rest is :func:`level_edge`'s: strays, the sphere above the line, its cap."""
     given = _validate(x, z)
     raw = given[far_strays(given) == 0]
@@ -209,7 +209,7 @@ def far_strays(points, reach=2.0, quantile=0.01) -> np.ndarray:
     The bulk is the box between the 1 % and 99 % quantiles of x and of z; a point
     more than ``reach`` times the box's size beyond it (a mark on the image, a
     stray click 1 mm away) would set the scale of everything that follows (the
-    grid of :mod:`~xec_nlp.measure.substrate` is a 400th of the extent) and is
+    grid of :mod:`~xec_nlp.measure.edge.substrate` is a 400th of the extent) and is
     dropped first.  Sparse glass lies inside: it is part of the box's span."""
     lo, hi = np.quantile(points, quantile, axis=0), np.quantile(points, 1 - quantile, axis=0)
     span = np.maximum(hi - lo, 1e-300)

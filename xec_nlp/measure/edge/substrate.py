@@ -1,7 +1,7 @@
 """The glass line of a side-view edge: consensus on length-weighted points.
 
 Room: *measurement* (substrate line).  Given edge points in any length unit,
-find the line of the flat glass; :mod:`xec_nlp.measure.edges` uses it to
+find the line of the flat glass; :mod:`xec_nlp.measure.edge.levelled` uses it to
 level the edge.  Nothing here knows about spheres beyond "the object departs
 from the glass", and nothing solves the model or reads an image.
 

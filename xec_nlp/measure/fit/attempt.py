@@ -1,11 +1,11 @@
 """One start of a fit and the verdicts on it: where it ended, and what is doubtful.
 
 Room: *measurement* (one fit).  :func:`fit_from` runs Levenberg–Marquardt
-(:mod:`~xec_nlp.measure.objective`) from one start ``(k, w, R0)``, dropping points
+(:mod:`~xec_nlp.measure.fit.objective`) from one start ``(k, w, R0)``, dropping points
 farther than 6 sigma from the curve and repeating until the kept points settle.
 :func:`troubles` names what makes the result doubtful (too many points dropped, a
 misfit, the library's edge, a start never left); :func:`capped_cost` compares two
-starts' results on *all* points.  :func:`~xec_nlp.measure.fit.fit_profile` chooses
+starts' results on *all* points.  :func:`~xec_nlp.measure.fit.profile.fit_profile` chooses
 among starts and reports.
 """
 

@@ -1,12 +1,12 @@
 """Fits of every sphere in a field of view: one result per object, fitted or refused.
 
 Room: *measurement* (images).  :func:`fit_field` reads the frame as a whole
-(:func:`~xec_nlp.measure.field.read_field`: one glass line, the objects on it) and
+(:func:`~xec_nlp.measure.read.field.read_field`: one glass line, the objects on it) and
 fits each sphere on its own edge with the fit of a single view
-(:func:`~xec_nlp.measure.image.fit_edge_map`).  An object cut by a border, touching
+(:func:`~xec_nlp.measure.fit.view.fit_edge_map`).  An object cut by a border, touching
 a neighbour or not standing on the glass gets its row with the reason, never a fit.
 A view with one sphere and nothing else is fitted exactly as
-:func:`~xec_nlp.measure.image.fit_image` fits it, and so is a view whose glass
+:func:`~xec_nlp.measure.fit.view.fit_image` fits it, and so is a view whose glass
 does not reach a border (no band to read the frame by), unless bright streaks through
 its glass band make the frame's reading of the glass the better one
 (``Field.banded``).
@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .edges import level_on_line
-from .field import Field, object_points, original_px, read_field
-from .image import (CONTACT_MASK_PX, check_pixel_size, edge_map, edges_from_image, fit_edge_map,
-                    frame_points, image_warnings)
-from .segment import load_image
+from ..read.field import Field, object_points, original_px, read_field
+from ..read.segment import load_image
+from ..edge.edge_map import edge_map, edges_from_image, frame_points, image_warnings
+from ..edge.levelled import level_on_line
+from .view import CONTACT_MASK_PX, check_pixel_size, fit_edge_map
 
 
 @dataclass
@@ -51,7 +51,7 @@ class SphereResult:
     reason: str | None = None
 
     def row(self) -> dict:
-        """A flat dict for a CSV row (the fit's :meth:`~xec_nlp.measure.fit.ProfileFit.row`)."""
+        """A flat dict for a CSV row (the fit's :meth:`~xec_nlp.measure.fit.profile.ProfileFit.row`)."""
         out = {"sphere": self.sphere, "x_px": self.x_px, "y_px": self.y_px}
         if self.fit is None:
             out.update(success=False, message=f"refused: {self.reason}")
@@ -110,7 +110,7 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     pixel_size : float
         In the unit of ``length_unit`` metres (default um), together 1 nm .. 1 mm.
     library, gamma, length_unit, inverted, model, contact_mask_px, move_grey_glass :
-        As for :func:`~xec_nlp.measure.image.fit_image`.
+        As for :func:`~xec_nlp.measure.fit.view.fit_image`.
     warm_start : FieldFit, optional
         The fit of the previous frame of a stack: each sphere starts from the fit of
         the sphere nearest to it there (within that one's radius; else from the library).

@@ -1,7 +1,7 @@
 """Profile library: solved XEC profiles on a (w, k) grid, the start of every fit.
 
 Room: *measurement* (library).  A library only supplies the starting point of
-a fit (:mod:`xec_nlp.measure.fit` refines (k, w) continuously and is not
+a fit (:mod:`xec_nlp.measure.fit.profile` refines (k, w) continuously and is not
 bounded by the grid).  Building runs one continuation in k per w on any
 ``concurrent.futures.Executor``.  :func:`default_library` builds the library
 ``xec-fit`` uses once and caches it on disk (see :func:`cache_dir`).
@@ -17,16 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._version import __version__
-from ..analyse.continuation import continuation
-from ..cache import cache_dir
-from ..model.params import b_over_k_from_poisson
-from ..progress import progress
-from ..solve.api import cached_xec_model
-from ..solve.ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS
-from ..solve.xec_model import XECModel
-from ..transcribe.profile import DEFAULT_CONTACT_POWER
-from ..workers import process_pool
+from ..._version import __version__
+from ...analyse.continuation import continuation
+from ...cache import cache_dir
+from ...model.params import b_over_k_from_poisson
+from ...progress import progress
+from ...solve.api import cached_xec_model
+from ...solve.ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS
+from ...solve.xec_model import XECModel
+from ...transcribe.profile import DEFAULT_CONTACT_POWER
+from ...workers import process_pool
 
 U_POINTS = 101
 PAPER_NU = 0.48

@@ -1,23 +1,23 @@
 """Fit of the XEC model to one sphere's edge: (k, w, R0) with honest uncertainties.
 
-Room: *measurement* (one fit).  Input: a :class:`~xec_nlp.measure.edges.LevelledEdge`
+Room: *measurement* (one fit).  Input: a :class:`~xec_nlp.measure.edge.levelled.LevelledEdge`
 (or raw points, levelled first) and a profile library for the start.
 
-Model of the data (:mod:`~xec_nlp.measure.objective`): the solved profile scaled by
+Model of the data (:mod:`~xec_nlp.measure.fit.objective`): the solved profile scaled by
 ``R0``, its axis at ``x = axis``, plus the glass line, off by a small offset ``z0`` and
 tilt of the glass; ``theta = (log k, w, log R0, axis, z0, tilt)`` minimises the
 length-weighted squared distances by Levenberg–Marquardt, each new ``(k, w)`` an XEC
 solve warm-started from the last.  The library only supplies the start
-(:mod:`~xec_nlp.measure.start`): any ``(k, w)`` the model accepts can come out.  Points
+(:mod:`~xec_nlp.measure.fit.start`): any ``(k, w)`` the model accepts can come out.  Points
 farther than ``6 sigma`` from the fitted curve (strays, dirt, the end of a needle) are
 dropped and the fit repeated; when more than :data:`DROP_LIMIT` of them go, the misfit
 exceeds :data:`MISFIT_LIMIT` or the fit leaves the library, the next-best starts are
 tried and the fit with the lowest capped cost over *all* points kept.
 
-Uncertainties (:mod:`~xec_nlp.measure.uncertainty`): the HAC sandwich covariance
+Uncertainties (:mod:`~xec_nlp.measure.fit.uncertainty`): the HAC sandwich covariance
 along the edge, plus the shift of the parameters that moving the whole edge along its
 normal by ``edge_position`` gives (where an outline sits is uncertain by a fraction of
-a pixel: the image fit uses :data:`~xec_nlp.measure.image.EDGE_POSITION_PX`), widened
+a pixel: the image fit uses :data:`~xec_nlp.measure.fit.view.EDGE_POSITION_PX`), widened
 by the misfit when the residuals exceed the edge's clean noise.  A ``k`` that runs to
 the liquid limit is reported as a 95 % upper bound.
 """
@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.params import positive
-from ..solve.xec_model import XECModel
-from .edges import LevelledEdge, level_edge, thinned
+from ...model.params import positive
+from ...solve.xec_model import XECModel
+from ..edge.levelled import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
 from .attempt import (DROP_LIMIT, K_LIQUID, MISFIT_LIMIT, capped_cost, fit_from, misfit_of,
                       on_library_edge, predicted, troubles, unmoved_fit)
@@ -48,7 +48,7 @@ class ProfileFit:
     and ``z0`` are in the input's length unit; each ``*_std`` is one standard
     deviation (HAC, see module docs).  ``physical`` holds ``K_Pa``, ``W_N_per_m``
     and their std when ``gamma`` was given; ``edge_map`` the image's
-    :class:`~xec_nlp.measure.image.EdgeMap` when the fit came from an image.
+    :class:`~xec_nlp.measure.edge.edge_map.EdgeMap` when the fit came from an image.
     """
 
     k: float
@@ -155,15 +155,15 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     x, z : array_like
         Edge points (any unit; ``length_unit`` converts it to metres for the
         physical values): the sphere (one or both sides) and some glass,
-        sampled in any way (see :mod:`xec_nlp.measure.edges`).
+        sampled in any way (see :mod:`xec_nlp.measure.edge.levelled`).
     library : ProfileLibrary
-        Supplies the start (default: :func:`~xec_nlp.measure.library.default_library`).
+        Supplies the start (default: :func:`~xec_nlp.measure.fit.library.default_library`).
     gamma : float, optional
         Surface tension [N/m]: gives ``K = k gamma / R0`` [Pa] and ``W = w gamma`` [N/m].
     length_unit : float
         Metres per input unit (default micrometres).
     z_down : bool, optional
-        Force the orientation (see :func:`~xec_nlp.measure.edges.level_edge`).
+        Force the orientation (see :func:`~xec_nlp.measure.edge.levelled.level_edge`).
     edge : LevelledEdge, optional
         An already levelled edge (then ``x, z`` are ignored).
     edge_position : float

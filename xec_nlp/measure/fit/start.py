@@ -1,14 +1,14 @@
 """Where a fit starts: the library nodes nearest to the edge, at the edge's own scale.
 
 Room: *measurement* (one fit).  Each solved profile of a
-:class:`~xec_nlp.measure.library.ProfileLibrary` is laid over the edge at two scales,
+:class:`~xec_nlp.measure.fit.library.ProfileLibrary` is laid over the edge at two scales,
 its apex on the measured apex and its volume that of the measured cap
 (``LevelledEdge.R0_guess``), and scored by the length-weighted squared distance of
 (a subset of) the points to it, each distance capped at 5 % of the *edge's* R0 so that
 strays and a clipped top do not vote (a cap relative to each node's own R0 favoured
 the smallest nodes, and a clipped apex then started a fit in the library's corner).
 :func:`library_starts` returns the best few nodes at their best scale; the fit tries
-the next ones when the first ends badly (:mod:`~xec_nlp.measure.fit`).  All nodes are
+the next ones when the first ends badly (:mod:`~xec_nlp.measure.fit.profile`).  All nodes are
 scored in blocks, on their profiles resampled to :data:`NODE_POINTS` points: first on
 every fourth edge point, then the best tenth (at least :data:`KEEP`) on all of them.
 """
@@ -32,7 +32,7 @@ KEEP = 24
 def _distances(points, curves):
     """Distance of each point to each curve: ``points`` ``(C, N, 2)``, ``curves``
     ``(C, M, 2)`` -> ``(C, N)`` (batched matrix products, as
-    :func:`~xec_nlp.measure.objective.project`: no ``(C, N, M, 2)`` temporaries)."""
+    :func:`~xec_nlp.measure.fit.objective.project`: no ``(C, N, M, 2)`` temporaries)."""
     a, ab = curves[:, :-1], np.diff(curves, axis=1)                    # (C, M-1, 2)
     ab2 = np.maximum(np.sum(ab * ab, axis=2), 1e-300)[:, None, :]       # (C, 1, M-1)
     dot = points @ ab.transpose(0, 2, 1) - np.sum(a * ab, axis=2)[:, None, :]

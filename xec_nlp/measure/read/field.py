@@ -2,11 +2,11 @@
 
 Room: *measurement* (images).  A microscope's field shows several spheres on one
 glass, some cut by the frame's border, dust, a neighbour touching another.  The
-pixel work is :mod:`~xec_nlp.measure.segment`'s (the dark phase, its outline);
+pixel work is :mod:`~xec_nlp.measure.read.segment`'s (the dark phase, its outline);
 here the frame is read as a whole:
 
 1. *Orientation.*  The glass is brought to the bottom (a glass along a side border
-   by :func:`~xec_nlp.measure.segment.quarter_turns`, one along the top by half a turn;
+   by :func:`~xec_nlp.measure.read.segment.quarter_turns`, one along the top by half a turn;
    when no band is found so, or none with a sphere to fit, a quarter turn each way is
    tried: a tilted side glass that leaves the frame through a corner).
 2. *One glass line for the frame.*  The dark component along the bottom border is
@@ -30,9 +30,9 @@ here the frame is read as a whole:
    half the object's width is fitted on the edge that is seen, with a warning.
 4. *Each sphere's edge* is the frame's outline between the midpoints to its
    neighbours (at most its own width beyond its foot), levelled on the frame's line
-   (:func:`~xec_nlp.measure.edges.level_on_line`).
+   (:func:`~xec_nlp.measure.edge.levelled.level_on_line`).
 
-Fitting the objects is :mod:`~xec_nlp.measure.field_fit`'s.
+Fitting the objects is :mod:`~xec_nlp.measure.fit.field`'s.
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ class Field:
         ``(quarter turns, segment.phases output, traced)`` of the view before a half turn
         (the segmentation a single-sphere fit of the same image reuses); ``traced`` is
         ``(object mask, outline level, object grey, outline)`` when the glass component is
-        the largest dark one (then :func:`~xec_nlp.measure.segment.segment` would trace
+        the largest dark one (then :func:`~xec_nlp.measure.read.segment.segment` would trace
         the same), else None.
     banded : bool
         Whether the glass band holds bright layers a single view's segmentation leaves
@@ -195,10 +195,10 @@ def _two_tops(heights):
 
 def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     """The glass line and the objects of a field of view (module docs); ``img`` is
-    :func:`~xec_nlp.measure.segment.load_image`'s output.
+    :func:`~xec_nlp.measure.read.segment.load_image`'s output.
 
     A glass along a side border that leaves the frame (tilted, through a corner) leaves
-    that border partly air, and :func:`~xec_nlp.measure.segment.quarter_turns` sees no
+    that border partly air, and :func:`~xec_nlp.measure.read.segment.quarter_turns` sees no
     side glass; when no glass band is found at the bottom or the top, or the one found
     there has no sphere to fit on it (a sphere cut by the bottom border read as glass),
     the view is read turned by a quarter each way, and taken so if that shows a sphere

@@ -11,7 +11,7 @@ dark component kept; its outline traced at sub-pixel precision by
 ``skimage.measure.find_contours`` on the lightly smoothed grey image, at the
 level half-way between the air and the *sphere's* grey (its upper part).  What
 the outline means (glass, orientation, contact angles) is for
-:mod:`~xec_nlp.measure.image`.
+:mod:`~xec_nlp.measure.edge.edge_map`.
 """
 
 from __future__ import annotations
@@ -157,7 +157,7 @@ def consensus_line(cols, tops, max_tilt, rng, trials=3000, below_penalty=2.0):
     ``max_tilt`` [rad] of the rows: ``(slope, intercept)`` [rows per column, rows].  Random
     pairs of columns propose lines, scored by the columns within 2 px of them less
     ``below_penalty`` times those more than 3 px below; the best refined by least squares on its inliers.  (A
-    field's glass from the envelope of its glass band, :mod:`~xec_nlp.measure.field`;
+    field's glass from the envelope of its glass band, :mod:`~xec_nlp.measure.read.field`;
     the plain band of a view in :func:`is_inverted`.)"""
     ok = np.isfinite(tops)
     c, t = cols[ok], tops[ok]

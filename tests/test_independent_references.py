@@ -1,0 +1,254 @@
+"""The independent references (tests/independent) checked on their own, against closed
+forms and identities, so that the package can be checked against them.
+
+Nothing here imports xec_nlp.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad, simpson
+
+from independent import young_laplace as yl
+from independent.young_laplace import drop_energy, hanging_limit, sessile_drop, spherical_cap
+
+V0 = 4.0 * math.pi / 3.0
+
+
+# ----------------------------------------------------------------------------- helpers
+
+def profile_volume(profile):
+    """int pi rho^2 dz over the profile's points (z monotone along it), Simpson."""
+    rho, z = profile[::-1, 0], profile[::-1, 1]          # apex first: z falls to 0
+    return -simpson(math.pi * rho ** 2, x=z)
+
+
+def profile_angle(profile, points=7):
+    """The contact angle [deg] inside the liquid from the profile's first points: a
+    polynomial through them in the point index (evenly spaced in arc length)."""
+    t = np.arange(points, dtype=float)
+    d_rho = np.polynomial.polynomial.polyfit(t, profile[:points, 0], points - 1)[1]
+    d_z = np.polynomial.polynomial.polyfit(t, profile[:points, 1], points - 1)[1]
+    return math.degrees(math.atan2(d_z, -d_rho))
+
+
+def cap_energy(theta_deg, bond):
+    """Closed-form energy of the spherical cap of volume 4 pi/3 (any Bo: a trial shape
+    at Bo != 0), its int z dV by quadrature of the cap's discs."""
+    cap = spherical_cap(theta_deg)
+    radius, h, a = cap["apex_radius"], cap["height"], cap["contact_radius"]
+    w = 1.0 + math.cos(math.radians(theta_deg))
+    area = 2.0 * math.pi * radius * h
+    moment = quad(lambda z: z * math.pi * (radius ** 2 - (z + radius - h) ** 2), 0.0, h,
+                  epsabs=1e-14, epsrel=1e-13)[0]
+    return area + math.pi * a * a * (1.0 - w) - 4.0 * math.pi + bond * moment
+
+
+def first_order(theta_deg):
+    """(dH/dBo, drho0/dBo) at Bo = 0, fixed volume 4 pi/3, derived by hand.
+
+    With phi as the parameter and z measured from the apex towards the glass, the
+    Bo = 0 profile is x0 = b sin(phi), z0 = b (1 - cos(phi)); to first order in Bo at
+    fixed b, 1/(dphi/ds) = b - Bo (b^3 (1 - c) + X / sin(phi)) (c = cos phi), and
+    dx/dphi = cos(phi)/(dphi/ds), dz/dphi = sin(phi)/(dphi/ds) give
+        X = -b^3 (1 - c)^2 (1 + 2c) / (6 sin(phi)),
+        Z = -b^3 [(1 - c)^2 / 2 - ((1 - c)(2 - c) - 2 ln(2 / (1 + c))) / 6].
+    The contact line stays at phi = theta; the volume's first-order change
+    V1 = int pi (2 x0 X dz0/dphi + x0^2 dZ/dphi) dphi is cancelled by b = b0 + Bo b1,
+    b1 = -V1 b0 / (3 V) (V = pi b^3 (1 - c)^2 (2 + c) / 3).
+    """
+    t = math.radians(theta_deg)
+    b = spherical_cap(theta_deg)["apex_radius"]
+
+    def X(p):
+        c = math.cos(p)
+        return -b ** 3 * (1 - c) ** 2 * (1 + 2 * c) / (6 * math.sin(p))
+
+    def Z(p):
+        c = math.cos(p)
+        return -b ** 3 * ((1 - c) ** 2 / 2 - ((1 - c) * (2 - c) - 2 * math.log(2 / (1 + c))) / 6)
+
+    def dZ(p):
+        c, s = math.cos(p), math.sin(p)
+        return -b ** 3 * s * (1 - c) + b ** 3 * (1 - c) ** 2 * (1 + 2 * c) / (6 * s)
+
+    v1 = quad(lambda p: math.pi * (2 * b * math.sin(p) * X(p) * b * math.sin(p)
+                                   + (b * math.sin(p)) ** 2 * dZ(p)), 0.0, t,
+              epsabs=1e-14, epsrel=1e-13)[0]
+    b1 = -v1 * b / (3.0 * V0)
+    return (1 - math.cos(t)) * b1 + Z(t), math.sin(t) * b1 + X(t)
+
+
+# ----------------------------------------------------------------------------- Bo = 0
+
+@pytest.mark.parametrize("theta", [20.0, 60.0, 90.0, 135.0, 170.0])
+def test_zero_bond_is_the_spherical_cap(theta):
+    drop, cap = sessile_drop(theta, 0.0), spherical_cap(theta)
+    c = math.cos(math.radians(theta))
+    radius = (4.0 / ((1 - c) ** 2 * (2 + c))) ** (1.0 / 3.0)
+    assert cap["apex_radius"] == pytest.approx(radius, rel=1e-14)
+    assert drop["apex_radius"] == pytest.approx(radius, abs=1e-8)
+    assert drop["height"] == pytest.approx(radius * (1 - c), abs=1e-8)
+    assert drop["contact_radius"] == pytest.approx(radius * math.sin(math.radians(theta)), abs=1e-8)
+    assert drop["volume"] == pytest.approx(V0, abs=1e-9)
+    assert drop["free_area"] == pytest.approx(2 * math.pi * radius ** 2 * (1 - c), abs=1e-8)
+    # every point of the profile on the cap's sphere, centre on the axis at height -R c
+    r = np.hypot(drop["profile"][:, 0], drop["profile"][:, 1] + radius * c)
+    assert np.max(np.abs(r - radius)) < 1e-8
+    assert drop_energy(drop, 0.0) == pytest.approx(cap_energy(theta, 0.0), abs=1e-8)
+
+
+def test_tiny_bond_is_the_cap_to_first_order():
+    cap = spherical_cap(60.0)
+    drop = sessile_drop(60.0, 1e-9)
+    assert drop["height"] == pytest.approx(cap["height"], abs=1e-8)
+    assert drop["contact_radius"] == pytest.approx(cap["contact_radius"], abs=1e-8)
+
+
+# ----------------------------------------------------------------------------- small Bo
+
+@pytest.mark.parametrize("theta", [40.0, 90.0, 150.0])
+def test_small_bond_matches_the_first_order_perturbation(theta):
+    """The height's and contact radius's slopes in Bo at 0, derived by hand
+    (first_order), against the ODE's: one-sided differences, Richardson-extrapolated (O(eps^2))"""
+    eps = 1e-3
+    cap = spherical_cap(theta)
+    h1, r1 = first_order(theta)
+    d = {}
+    for e in (eps, eps / 2):
+        drop = sessile_drop(theta, e)
+        d[e] = ((drop["height"] - cap["height"]) / e, (drop["contact_radius"] - cap["contact_radius"]) / e)
+    dh = 2 * d[eps / 2][0] - d[eps][0]
+    dr = 2 * d[eps / 2][1] - d[eps][1]
+    assert dh == pytest.approx(h1, rel=1e-5)
+    assert dr == pytest.approx(r1, rel=1e-5)
+    assert h1 < 0 < r1                                     # gravity flattens the drop
+
+
+# ----------------------------------------------------------------------------- large Bo
+
+def test_large_bond_tends_to_the_puddle():
+    """The puddle's height tends to 2 sin(theta/2) / sqrt(Bo) (the 2-D meniscus), with
+    the first correction derived by hand: in capillary units d(-cos phi)/dz = z -
+    sin(phi)/x along the edge, x ~ rho0 there, so H^2/2 = 1 - cos(theta) + int sin(phi)
+    dz / rho0 with the 2-D edge's int_0^theta sin(phi)^2 / (2 sin(phi/2)) dphi =
+    4/3 (1 - cos^3(theta/2)):  H = H_2D (1 + (1 - cos^3(theta/2)) / (3 sqrt(Bo) rho0
+    sin^2(theta/2))) + O(1/(sqrt(Bo) rho0)^2).  The 2-D error falls with Bo like
+    1/(sqrt(Bo) rho0) (past a maximum near Bo ~ 5); the corrected one is far smaller."""
+    for theta in (30.0, 90.0):
+        half = math.radians(theta) / 2
+        plain, corrected = [], []
+        for bond in (12.0, 30.0):
+            drop = sessile_drop(theta, bond)
+            h2d = 2 * math.sin(half) / math.sqrt(bond)
+            edge = math.sqrt(bond) * drop["contact_radius"]
+            plain.append(drop["height"] / h2d - 1)
+            corrected.append(drop["height"] / (h2d * (1 + (1 - math.cos(half) ** 3)
+                                                     / (3 * edge * math.sin(half) ** 2))) - 1)
+            assert abs(plain[-1] * edge - (1 - math.cos(half) ** 3) / (3 * math.sin(half) ** 2)) < 0.05
+        assert all(a > b > 0 for a, b in zip(plain, plain[1:])), plain
+        assert abs(corrected[-1]) < 2e-3 and abs(corrected[-1]) < 0.05 * plain[-1], corrected
+
+
+# ----------------------------------------------------------------------------- consistency
+
+@pytest.mark.parametrize("theta, bond", [(30.0, 3.0), (120.0, 1.0), (150.0, 0.05), (90.0, -0.5)])
+def test_profile_volume_angle_and_force_balance(theta, bond):
+    """The returned profile's volume and contact angle recomputed from its points; the
+    vertical force balance 2 pi rho0 sin(theta) = pi rho0^2 (2/b + Bo H) - Bo V (the
+    pressure on the wetted disc, the line's pull and the weight)."""
+    drop = sessile_drop(theta, bond, points=2001)
+    p = drop["profile"]
+    assert p.shape == (2001, 2)
+    assert p[0, 0] == drop["contact_radius"] and p[0, 1] == 0.0
+    assert p[-1, 0] == 0.0 and p[-1, 1] == pytest.approx(drop["height"], abs=1e-14)
+    assert np.all(np.diff(p[:, 1]) > 0)                    # z rises to the apex
+    assert profile_volume(p) == pytest.approx(V0, abs=1e-7)
+    assert profile_angle(p) == pytest.approx(theta, abs=1e-6)
+    assert drop["volume"] == pytest.approx(V0, abs=1e-9)
+    r0, b, h = drop["contact_radius"], drop["apex_radius"], drop["height"]
+    lhs = 2 * math.pi * r0 * math.sin(math.radians(theta))
+    rhs = math.pi * r0 ** 2 * (2 / b + bond * h) - bond * drop["volume"]
+    assert lhs == pytest.approx(rhs, abs=1e-9)
+    # area and int z dV from the points too
+    seg = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1]))
+    area = np.sum(math.pi * (p[1:, 0] + p[:-1, 0]) * seg)
+    assert area == pytest.approx(drop["free_area"], rel=1e-5)
+    moment = -simpson(math.pi * p[::-1, 0] ** 2 * p[::-1, 1], x=p[::-1, 1])
+    assert moment == pytest.approx(drop["z_moment"], abs=1e-7)
+
+
+def test_theta_above_90_profile_is_not_monotone_in_rho():
+    p = sessile_drop(150.0, 0.3)["profile"]
+    assert p[:, 0].max() > p[0, 0] + 0.1                   # the belly overhangs the contact line
+
+
+def test_tolerance_refinement(monkeypatch):
+    ref = sessile_drop(90.0, 1.0)
+    monkeypatch.setattr(yl, "RTOL", 1e-9)
+    monkeypatch.setattr(yl, "ATOL", 1e-11)
+    loose = sessile_drop(90.0, 1.0)
+    for key in ("height", "contact_radius", "apex_radius", "free_area", "z_moment"):
+        assert loose[key] == pytest.approx(ref[key], abs=1e-8), key
+
+
+@pytest.mark.parametrize("theta", [0.0, 180.0, -5.0])
+def test_bad_angles(theta):
+    with pytest.raises(ValueError, match="theta_deg"):
+        sessile_drop(theta, 0.1)
+
+
+# ----------------------------------------------------------------------------- energy
+
+@pytest.mark.parametrize("theta, bond", [(60.0, 1.0), (120.0, 0.3)])
+def test_the_drop_minimises_its_energy(theta, bond):
+    """Perturbing b at fixed volume (the Young-Laplace drops of nearby angles, priced
+    against the same glass w = 1 + cos theta) raises the energy, to second order; the
+    spherical cap of the same volume and angle (not an equilibrium at Bo > 0) costs more."""
+    drop = sessile_drop(theta, bond)
+    w = 1.0 + math.cos(math.radians(theta))
+    e0 = drop_energy(drop, bond)
+    d = 2.0
+    e_lo = drop_energy(sessile_drop(theta - d, bond), bond, w=w)
+    e_hi = drop_energy(sessile_drop(theta + d, bond), bond, w=w)
+    assert e_lo > e0 and e_hi > e0
+    # stationary: the first-order change (e_hi - e_lo) / 2 is third order, far below the
+    # second-order rise
+    assert abs(e_hi - e_lo) / 2 < 0.1 * (e_lo + e_hi - 2 * e0)
+    assert cap_energy(theta, bond) > e0 + 1e-4
+
+
+def test_energy_slope_in_bond_is_the_moment():
+    """dE/dBo = int z dV at equilibrium (the shape's change costs nothing to first order)."""
+    d = 1e-3
+    e = [drop_energy(sessile_drop(90.0, 0.5 + s), 0.5 + s) for s in (-d, d)]
+    assert (e[1] - e[0]) / (2 * d) == pytest.approx(sessile_drop(90.0, 0.5)["z_moment"], rel=1e-5)
+
+
+# ----------------------------------------------------------------------------- hanging drops
+
+def test_hanging_drops_limit_and_consistency():
+    theta = 90.0
+    limit = hanging_limit(theta)
+    assert -1.5 < limit < -0.5
+    # Bo -> 0-: the cap, from the other side than Bo -> 0+ and continuous through 0
+    cap = spherical_cap(theta)
+    h_minus = sessile_drop(theta, -1e-4)["height"]
+    h_plus = sessile_drop(theta, 1e-4)["height"]
+    assert h_minus == pytest.approx(cap["height"], abs=1e-4)
+    assert (h_minus - cap["height"]) == pytest.approx(-(h_plus - cap["height"]), rel=1e-3)
+    assert h_minus > cap["height"]                         # hanging: gravity stretches it
+    # inside the limit: an equilibrium of the right volume and angle, on either branch
+    drops = [sessile_drop(theta, f * limit, points=2001) for f in (0.4, 0.95, 0.999)]
+    for drop in drops:
+        assert drop["volume"] == pytest.approx(V0, abs=1e-8)
+        assert profile_volume(drop["profile"]) == pytest.approx(V0, abs=1e-6)
+        assert profile_angle(drop["profile"]) == pytest.approx(theta, abs=1e-5)
+    assert [d["branch"] for d in drops] == [1, 2, 2]
+    # on branch 2 the drop bulges wider than its contact disc
+    assert drops[2]["profile"][:, 0].max() > drops[2]["contact_radius"] + 0.01
+    # the height grows towards the limit
+    heights = [h_minus] + [d["height"] for d in drops]
+    assert all(a < b for a, b in zip(heights, heights[1:]))
+    with pytest.raises(ValueError, match="hanging_limit"):
+        sessile_drop(theta, 1.001 * limit)
