@@ -319,6 +319,36 @@ def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path)
     assert row["pixel_size_from"] == "given" and abs(float(row["R0"]) / 20.0 - 1) < 0.01
 
 
+def test_the_contact_sheet_after_resume_shows_every_fit_of_fits_csv(library, tmp_path,
+                                                                       monkeypatch):
+    """A run resumed with one more file draws the first run's sphere too (its tile was
+    kept), in the order of fits.csv; a tile lost is left out, not drawn wrong."""
+    from xec_nlp.cli import fit as cli_fit
+    lib_path = tmp_path / "lib.npz"
+    library.save(lib_path)
+    for name, (k, R0) in {"a.tif": (2.0, 10.0), "b.tif": (8.0, 12.0)}.items():
+        img, _ = syn.render_side_view(truth(k, 1.7), R0, 0.25, rng=3, bits=16)
+        _imagej(str(tmp_path / name), img, 0.25)
+    sheets = []
+    real = cli_fit._contact_sheets
+    monkeypatch.setattr(cli_fit, "_contact_sheets",
+                        lambda tiles, out: (sheets.append([t["label"] for t in tiles]),
+                                            real(tiles, out)))
+    out = tmp_path / "out"
+    args = ["--library", str(lib_path), "--out", str(out)]
+    assert cli_fit.main([str(tmp_path / "a.tif")] + args) == 0
+    assert cli_fit.main([str(tmp_path / "a.tif"), str(tmp_path / "b.tif"), "--resume"] + args) == 0
+    rows = list(csv.DictReader(open(out / "fits.csv")))
+    assert [r["file"].rsplit("/", 1)[-1] for r in rows] == ["a.tif", "b.tif"]
+    assert len(sheets[-1]) == 2 and sheets[-1][0].startswith("a.tif") \
+        and sheets[-1][1].startswith("b.tif")
+    assert (out / "contact_sheet.png").exists()
+    for tile in (out / "tiles").glob("*.npz"):
+        tile.unlink()
+    assert cli_fit.main([str(tmp_path / "a.tif"), str(tmp_path / "b.tif"), "--resume"] + args) == 0
+    assert sheets[-1] == []          # nothing fitted in this run, no tile kept: none drawn
+
+
 def test_a_stack_labelled_as_channels_is_refused_with_the_fix(tmp_path):
     """tifffile.imwrite(..., imagej=True) of a (frames, rows, cols) array without axes
     labels it channels: the file is refused, saying how to label the frames."""

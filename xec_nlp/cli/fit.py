@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.util
 import math
 import os
 import sys
+
+import numpy as np
 
 from ..records import FolderLock, check_folder, one_line
 from ..workers import process_pool
@@ -111,9 +114,7 @@ def main(argv=None) -> int:
     parser = _fit_parser()
     args = parser.parse_args(argv)
     from ..measure.read import segment
-    try:
-        import scipy.spatial  # noqa: F401  (edge ingestion)
-    except ImportError:
+    if importlib.util.find_spec("scipy") is None:       # edge ingestion (a KD-tree)
         parser.error("fitting needs the image extra: pip install 'xec_nlp[image]'")
     if any(is_image(f) for f in args.files) and not segment.available():
         parser.error("fitting images needs the image extra: pip install 'xec_nlp[image]'")
@@ -146,11 +147,8 @@ def main(argv=None) -> int:
         parser.error("--population needs --K > 0 [Pa]")
     if args.workers < 1:
         parser.error("--workers must be >= 1")
-    if args.dask:
-        try:
-            import distributed  # noqa: F401
-        except ImportError:
-            parser.error("--dask needs the dask extra: pip install 'xec_nlp[dask]'")
+    if args.dask and importlib.util.find_spec("distributed") is None:
+        parser.error("--dask needs the dask extra: pip install 'xec_nlp[dask]'")
     out = check_folder(args.out)
     library = _library(parser, args.library)
     csv_path = os.path.join(out, "fits.csv")
@@ -160,7 +158,7 @@ def main(argv=None) -> int:
         options["contact_mask_px"] = args.contact_mask_px
     overlays = overlay_names(files)
 
-    tiles = []
+    tiles = {}
 
     def report(res):
         for row in res.rows:
@@ -184,7 +182,7 @@ def main(argv=None) -> int:
                 results = run(executor=pool)
         else:
             results = run()
-        _contact_sheets(tiles, out)
+        _contact_sheets(_sheet_tiles(csv_path, out, tiles), out)
     fits = [f for r in results for f in r.fits]
     status = 1 if any(str(row.get("message", "")).startswith("error")
                       for r in results for row in r.rows) else 0
@@ -248,7 +246,9 @@ def _draw(res, out, overlays, tiles):
         _save(ax.figure, name)
         for fit in res.fits:
             f = fit.frame if fit.frame != "" else 0
-            tiles.append(plotting.sphere_tile(fit, rec.frame(f), os.path.basename(res.path)))
+            tile = plotting.sphere_tile(fit, rec.frame(f), os.path.basename(res.path))
+            tiles[_tile_key(res.path, fit.frame, fit.sphere)] = tile
+            _keep_tile(out, _tile_key(res.path, fit.frame, fit.sphere), tile)
         if rec.frames > 1 and res.fits:
             _save(plotting.plot_time_series(res.fits), name.replace("_fit.png", "_series.png"))
         return
@@ -272,6 +272,55 @@ def _save(fig, path):
     plt.close(fig)
 
 
+#: where the contact-sheet tiles of a run are kept (one small .npz per sphere), so that a
+#: run with --resume draws the spheres of the runs before it too
+TILES = "tiles"
+
+
+def _tile_key(path, frame, sphere) -> str:
+    """A tile's file name: a hash of the file (however its path is spelled), frame and sphere."""
+    from ..measure.batch import canonical
+    text = f"{canonical(path)}|{frame}|{sphere}"
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def _keep_tile(out, key, tile):
+    """Write ``tile`` to ``out/tiles/<key>.npz`` (aside, then renamed: a torn write leaves none)."""
+    folder = os.path.join(out, TILES)
+    os.makedirs(folder, exist_ok=True)
+    tmp = os.path.join(folder, f".{key}.tmp.npz")
+    np.savez_compressed(tmp, image=np.clip(tile["image"] * 255, 0, 255).astype(np.uint8),
+                        curve=tile["curve"].astype(np.float32), label=np.array(tile["label"]),
+                        flagged=np.array(tile["flagged"]))
+    os.replace(tmp, os.path.join(folder, f"{key}.npz"))
+
+
+def _sheet_tiles(csv_path, out, this_run) -> list:
+    """The tiles of every sphere fitted in ``fits.csv``, in its order: this run's, and those
+    an earlier run kept in ``out/tiles`` (a run resumed); rows without a tile are left out."""
+    from ..records import read_table
+    if not os.path.exists(csv_path):
+        return list(this_run.values())
+    tiles, seen = [], set()
+    for row in read_table(csv_path):
+        if not row.get("k") or row.get("k") == "nan":
+            continue
+        key = _tile_key(row["file"], row.get("frame", ""), int(float(row.get("sphere") or 1)))
+        if key in seen:
+            continue
+        seen.add(key)
+        tile = this_run.get(key)
+        if tile is None:
+            try:
+                with np.load(os.path.join(out, TILES, f"{key}.npz")) as kept:
+                    tile = {"image": kept["image"].astype(np.float32) / 255, "curve": kept["curve"],
+                            "label": str(kept["label"]), "flagged": bool(kept["flagged"])}
+            except (OSError, ValueError, KeyError):
+                continue
+        tiles.append(tile)
+    return tiles
+
+
 def _contact_sheets(tiles, out):
     """``contact_sheet.png`` (and ``contact_sheet-2.png``, ...) of every sphere fitted."""
     if not tiles:
@@ -279,7 +328,7 @@ def _contact_sheets(tiles, out):
     from .. import plotting
     pages = [tiles[i:i + SHEET_TILES] for i in range(0, len(tiles), SHEET_TILES)]
     for number, page in enumerate(pages, start=1):
-        title = (f"{len(tiles)} spheres fitted in this run; flagged ones framed"
+        title = (f"{len(tiles)} spheres fitted (every fit in fits.csv); flagged ones framed"
                  + (f" (page {number} of {len(pages)})" if len(pages) > 1 else ""))
         fig = plotting.plot_contact_sheet(page, title=title)
         suffix = "" if number == 1 else f"-{number}"
