@@ -12,6 +12,7 @@ import pytest
 
 import xec_nlp
 from xec_nlp.model.solution import ROW_FIELDS, SI_FIELDS
+from xec_nlp.cli.sweep import sweep_fields
 from xec_nlp.store import ProfileStore, load_profiles, read_index
 
 
@@ -37,7 +38,9 @@ def test_si_sweep_columns_agree_with_params_and_solution(tmp_path, R0, gamma, W,
                "--nk", 3, "--model", "xec", "--n", 60, "--no-figures", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
     rows = read_rows(out / "sweep.csv")
-    assert tuple(rows[0]) == ROW_FIELDS + SI_FIELDS and len(rows) == 3
+    assert tuple(rows[0]) == sweep_fields(si=True) and len(rows) == 3
+    header = tuple(rows[0])
+    assert header[:len(ROW_FIELDS)] == ROW_FIELDS and header[-len(SI_FIELDS):] == SI_FIELDS
     Ks = sorted(float(r["K_Pa"]) for r in rows)
     assert Ks[0] == pytest.approx(K_range[0], rel=1e-12) and Ks[-1] == pytest.approx(K_range[1], rel=1e-12)
     for r in rows:

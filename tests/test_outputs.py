@@ -97,20 +97,13 @@ def test_a_profile_written_but_not_indexed_is_cut_off(baseline, tmp_path):
     same_as(baseline, out)
 
 
-@pytest.mark.parametrize("damage, words", [
-    ("data short", "truncated"),
-    ("data gone", "profiles.f8 is missing"),
-    ("index empty", "index was lost"),
-    ("index gone", "index was lost"),
-    ("index row lost", "have no profile"),
-    ("middle row", "line 3"),
-    ("header", "other columns"),
-])
-def test_damage_beyond_a_torn_tail_is_refused_naming_the_file(baseline, tmp_path, capsys,
-                                                             damage, words):
+@pytest.mark.parametrize("damage", ["data short", "data gone", "index empty", "index gone",
+                                    "index row lost"])
+def test_what_a_crash_or_a_full_disk_leaves_is_repaired(baseline, tmp_path, capsys, damage):
+    """A data file shorter than its index (a full disk, a copy cut short), a lost or
+    empty index, an index that lost its last row: the points whose profiles were lost
+    are solved again (they used to be refused)."""
     out = copy(baseline, tmp_path)
-    before = {name: open(out / name, "rb").read() for name in
-              ("sweep.csv", "profiles.f8", "profiles_index.csv")}
     if damage == "data short":
         with open(out / "profiles.f8", "r+b") as fh:
             fh.truncate(os.path.getsize(out / "profiles.f8") - 800)
@@ -123,14 +116,37 @@ def test_damage_beyond_a_torn_tail_is_refused_naming_the_file(baseline, tmp_path
     elif damage == "index row lost":
         lines = open(out / "profiles_index.csv").read().splitlines(keepends=True)
         open(out / "profiles_index.csv", "w").write("".join(lines[:-1]))
-    elif damage == "middle row":
+    assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 0
+    assert "--resume repaired" in capsys.readouterr().err
+    same_as(baseline, out)
+    assert len(xec_nlp.store.read_index(out)["key"]) == len(rows(out))
+
+
+@pytest.mark.parametrize("damage, words", [
+    ("middle row", "line 3"),
+    ("header", "other columns"),
+    ("not text", "not UTF-8"),
+    ("index middle row", "profiles_index.csv, line 3"),
+])
+def test_damage_no_crash_leaves_is_refused_naming_the_file(baseline, tmp_path, capsys,
+                                                          damage, words):
+    out = copy(baseline, tmp_path)
+    if damage == "middle row":
         lines = open(out / "sweep.csv").read().splitlines(keepends=True)
         lines[2] = lines[2][: len(lines[2]) // 2] + "\n"
         open(out / "sweep.csv", "w").write("".join(lines))
     elif damage == "header":
         text = open(out / "sweep.csv").read()
         open(out / "sweep.csv", "w").write(text.replace("contact_radius", "contact", 1))
-    kept = {name: open(out / name, "rb").read() for name in before if (out / name).exists()}
+    elif damage == "not text":
+        data = open(out / "sweep.csv", "rb").read()
+        open(out / "sweep.csv", "wb").write(data[:300] + b"\x80\x81" + data[302:])
+    elif damage == "index middle row":
+        lines = open(out / "profiles_index.csv").read().splitlines(keepends=True)
+        lines[2] = lines[2][: len(lines[2]) // 2] + "\n"
+        open(out / "profiles_index.csv", "w").write("".join(lines))
+    kept = {name: open(out / name, "rb").read() for name in
+            ("sweep.csv", "profiles.f8", "profiles_index.csv")}
     assert sweep_main(ARGS + ["--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip()
     assert words in err and "xec-sweep:" in err and len(err.splitlines()) == 1, err

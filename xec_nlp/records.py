@@ -9,21 +9,25 @@ names the file.  This module gives the three pieces every writer uses:
   row, one physical line per row (text cells are kept on one line), each row
   flushed (and fsync'd) as it is written.  Reopened with ``resume=True`` it
   drops a torn last line (a row half written when the process died: no line
-  end, or too few cells) and refuses a file whose header is not this table's
-  or whose rows are damaged in the middle, naming the file and the row.
+  end, or too few cells; a header cut short) and refuses what no crash of the
+  writer leaves (a header that is not this table's, bytes that are not UTF-8
+  text, rows damaged before the last), naming the file and the row.
 * :class:`FolderLock`: an advisory lock on an output folder (``fcntl.flock`` on
   a lock file inside it).  A second writer is refused with :class:`FolderBusy`,
   which says who holds the lock; the lock dies with its process, so a killed run
   leaves none behind.
-* :func:`check_manifest`: the options that shape a run's results, stored beside
-  them (``run.json``), so that a resume with other options is refused.
+* :func:`check_manifest` (:func:`compare_manifest`, :func:`write_manifest`): the
+  options that shape a run's results, stored beside them (``run.json``), so that a
+  resume with other options is refused.
 
 Nothing here knows about solvers or fits.
 """
 
 from __future__ import annotations
 
+import codecs
 import csv
+import io
 import json
 import os
 import socket
@@ -149,32 +153,69 @@ class Table:
         return False
 
 
+def _header_line(fields) -> bytes:
+    """The header line :class:`Table` writes for ``fields`` (without its line end)."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(fields)
+    return buf.getvalue().encode("utf-8")
+
+
+def _torn_tail_ok(tail) -> bool:
+    """Whether ``tail`` (the bytes after a table's last line end) can be a line cut short:
+    UTF-8 text, maybe ending inside a character, with no NUL byte."""
+    if b"\0" in tail:
+        return False
+    try:
+        codecs.getincrementaldecoder("utf-8")().decode(tail, final=False)
+    except UnicodeDecodeError:
+        return False
+    return True
+
+
+def _not_ours(path, why):
+    return OutputError(f"{path} is not a CSV table written by xec_nlp ({why}): move it away "
+                       "or use another output folder")
+
+
 def _read_rows(path, fields):
-    """``(rows, dropped, bytes to keep)`` of a table written by :class:`Table`."""
+    """``(rows, dropped, bytes to keep)`` of a table written by :class:`Table`.
+
+    What a crash of the appending writer can leave is read as the whole rows before it:
+    an empty file, a header cut short, a last line without its line end or with too few
+    cells.  What no crash can leave (another header, bytes that are not UTF-8 text, a
+    row damaged before the last) is an :class:`OutputError` naming the file and line."""
     with open(path, "rb") as fh:
         data = fh.read()
-    if not data.strip():
-        return [], 0, 0                      # created, killed before its header: start anew
     lines = data.split(b"\n")
     tail = lines.pop()                       # after the last line end: a torn line, or b""
-    dropped = int(bool(tail.strip()))
+    if not lines:                            # nothing, or only a torn header
+        if not _header_line(fields).startswith(tail):
+            raise _not_ours(path, "its first line is not the header of this table")
+        return [], int(bool(tail)), 0
+    if not _torn_tail_ok(tail):
+        raise _not_ours(path, "its last line is not text")
+    dropped = int(bool(tail))
     try:
         text = [line.decode("utf-8") for line in lines]
     except UnicodeDecodeError:
-        raise OutputError(f"{path} is not a CSV table written by xec_nlp (not UTF-8 text): "
-                          "move it away or use another output folder") from None
-    if not text:                             # only a torn header
-        return [], dropped, 0
-    header = next(csv.reader([text[0].rstrip("\r")]))
+        raise _not_ours(path, "not UTF-8 text") from None
+    header = next(csv.reader([text[0].rstrip("\r")]), [])
     if tuple(header) != tuple(fields):
-        raise OutputError(f"{path} has other columns than this run writes ({len(header)} "
-                          f"against {len(fields)}; SI columns come with --R0 --gamma): "
-                          "use another output folder, or run without --resume")
+        missing = [name for name in fields if name not in header]
+        extra = [name for name in header if name not in fields]
+        what = "; ".join(part for part in (
+            f"missing {', '.join(missing)}" if missing else "",
+            f"not written by this run: {', '.join(extra)}" if extra else "",
+            "in another order" if not (missing or extra) else "") if part)
+        raise OutputError(f"{path} has other columns than this run writes ({what}; SI columns "
+                          "come with --R0 --gamma; a table of another version of xec_nlp "
+                          "cannot be continued): use another output folder, or run without "
+                          "--resume")
     rows, keep = [], len(lines[0]) + 1
     for number, line in enumerate(text[1:], start=2):
         cells = next(csv.reader([line.rstrip("\r")]), [])
         if len(cells) != len(fields):
-            if number == len(text) and not dropped:
+            if number == len(text) and not dropped and len(cells) < len(fields):
                 dropped = 1                  # the last row, cut short: redo it
                 break
             raise OutputError(f"{path}, line {number}: {len(cells)} cells where the header has "
@@ -255,32 +296,84 @@ else:
         fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
-def check_manifest(folder, options: dict, resume: bool) -> None:
-    """Store the options that shape a run's results in ``folder/run.json``, or, on a
-    resume, refuse when they differ from the stored ones (naming each).
+def _shown(value) -> str:
+    """A manifest value for a message: a long list as its count and range."""
+    if isinstance(value, list) and len(value) > 6:
+        numbers = [v for v in value if isinstance(v, (int, float))]
+        if len(numbers) == len(value):
+            return f"{len(value)} values {min(numbers):.6g} .. {max(numbers):.6g}"
+        return f"{len(value)} values"
+    return repr(value)
 
-    ``options`` maps names (the command's option spellings) to JSON values."""
+
+def _difference(name, there, now) -> str:
+    shown_there, shown_now = _shown(there), _shown(now)
+    if shown_there == shown_now and isinstance(there, list) and isinstance(now, list):
+        i = next(i for i, (a, b) in enumerate(zip(there, now)) if a != b)
+        shown_there, shown_now = (f"{shown_there} with #{i + 1} = {there[i]!r}",
+                                  f"#{i + 1} = {now[i]!r}")
+    return f"{name} {shown_there} there, {shown_now} now"
+
+
+def read_manifest(folder):
+    """The options stored in ``folder/run.json`` (a dict), or ``None`` when there is none;
+    an :class:`OutputError` when it cannot be read."""
     path = os.path.join(str(folder), MANIFEST)
-    if resume and os.path.exists(path):
-        try:
-            with open(path) as fh:
-                stored = json.load(fh)
-        except (OSError, ValueError):
-            raise OutputError(f"{path} cannot be read: the run's options are unknown, so "
-                              "--resume cannot tell whether its results fit; use another "
-                              "output folder") from None
-        differ = [f"{name} {stored.get(name)!r} there, {value!r} now"
-                  for name, value in options.items() if stored.get(name) != value]
-        if differ:
-            raise OutputError(f"--resume with other options than the run in {folder} "
-                              f"({'; '.join(differ)}): its results would mix; use the same "
-                              "options or another output folder")
+    if not os.path.exists(path):
+        return None
+    try:
+        with open(path) as fh:
+            stored = json.load(fh)
+    except (OSError, ValueError):
+        stored = None
+    if not isinstance(stored, dict):
+        raise OutputError(f"{path} cannot be read: the run's options are unknown, so "
+                          "--resume cannot tell whether its results fit; use another "
+                          "output folder")
+    return stored
+
+
+def compare_manifest(folder, options: dict) -> None:
+    """Refuse (an :class:`OutputError`, one line naming each difference) when the options
+    stored in ``folder/run.json`` differ from ``options``; nothing when there is no
+    manifest.  Reads only.  A name the stored manifest lacks (one written by an older
+    version) is not compared: the caller's own records say whether the run fits."""
+    stored = read_manifest(folder)
+    if stored is None:
         return
+    differ = [_difference(name, stored[name], value) for name, value in options.items()
+              if name in stored and stored[name] != value]
+    if differ:
+        raise OutputError(f"--resume with other options than the run in {folder} "
+                          f"({'; '.join(differ)}): its results would mix; use the same "
+                          "options or another output folder")
+
+
+def write_manifest(folder, options: dict) -> None:
+    """Store ``options`` in ``folder/run.json`` (written aside, then renamed: whole or
+    absent, never half written)."""
+    path = os.path.join(str(folder), MANIFEST)
     tmp = path + ".tmp"
     with open(tmp, "w") as fh:
         json.dump(options, fh, indent=1, sort_keys=True)
         fh.write("\n")
+        fh.flush()
+        os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def check_manifest(folder, options: dict, resume: bool) -> None:
+    """Store the options that shape a run's results in ``folder/run.json``, or, on a
+    resume, refuse when they differ from the stored ones (naming each).
+
+    ``options`` maps names (the command's option spellings) to JSON values.  On a resume
+    of a folder without a manifest, ``options`` are stored.  (:func:`compare_manifest`
+    and :func:`write_manifest` do the two halves, for a caller that checks more in
+    between.)"""
+    if resume and read_manifest(folder) is not None:
+        compare_manifest(folder, options)
+        return
+    write_manifest(folder, options)
 
 
 def check_folder(folder, option="--out") -> str:

@@ -9,6 +9,7 @@ from what was written (:func:`make_figures`).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
@@ -26,13 +27,15 @@ from ..solve.auto_model import AutoXECModel
 from ..solve.meniscus_model import MeniscusModel
 from ..solve.tea_model import TEAModel
 from ..solve.xec_model import XECModel
-from ..records import FolderLock, OutputError, Table, check_folder, check_manifest, read_table
-from ..store import ProfileStore, check_resumable, profile_key
+from ..records import (FolderLock, OutputError, Table, check_folder, compare_manifest,
+                       read_manifest, read_table, write_manifest)
+from ..store import ProfileStore, profile_key, scan
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from .common import (EXIT_FAILED, EXIT_OK, Interrupted, command, finite, interruptible,
                      physical_scale, rigidity_from_young, usage_error)
 from .sweep_figures import make_figures
-from .sweep_options import FIXED_DEFAULTS, PROG, RANGE_DEFAULTS, SPLIT, SWEPT, _flags, parser
+from .sweep_options import (FIXED_DEFAULTS, PROG, RANGE_DEFAULTS, RUN_FIELDS, SPLIT, SWEPT, _flags,
+                            parser)
 
 @dataclass
 class Plan:
@@ -69,6 +72,26 @@ class Plan:
 
     def count(self) -> int:
         return len(self.models) * len(self.values[self.along]) * len(list(self.rows()))
+
+    def points(self) -> set:
+        """Every point of the sweep, as :func:`point_key`."""
+        return {point_key(model, self.point(model, fixed, v)) for model in self.models
+                for fixed in self.rows() for v in self.values[self.along]}
+
+    def options(self) -> dict:
+        """What shapes the sweep's results, as JSON values: the manifest ``run.json``
+        stores it and ``--resume`` compares it (values rounded to 12 digits, as the
+        points' keys)."""
+        def rounded(vals):
+            return None if vals is None else [float(f"{v:.12g}") for v in vals]
+        out = {"command": PROG, "--n": self.n, "--method": self.method,
+               "--elastic": self.elastic, "--model": list(self.models), "--vary": self.along,
+               "SI columns (--R0 --gamma)": self.scale is not None,
+               "b/k": float(f"{self.b_over_k:.12g}")}
+        if self.scale is not None:
+            out["--R0"], out["--gamma"] = rounded(self.scale)
+        out.update({f"{name} values": rounded(vals) for name, vals in self.values.items()})
+        return out
 
 
 def _spaced(name, lo, hi, count):
@@ -221,31 +244,85 @@ def point_key(model, params) -> tuple:
     return (model,) + tuple(float(f"{getattr(params, name):.12g}") for name in SWEPT)
 
 
-def _done_rows(path, rows, pl):
-    """The points already in ``sweep.csv`` (its ``rows``, checked against this run): their keys."""
-    done = set()
+def sweep_fields(si: bool) -> tuple:
+    """The columns of ``sweep.csv``: a solution's row, the run's (``RUN_FIELDS``), SI ones."""
+    run = tuple(name for name in RUN_FIELDS if name not in ROW_FIELDS)
+    return ROW_FIELDS + run + (SI_FIELDS if si else ())
+
+
+def _row_key(path, number, r):
+    """The point of one ``sweep.csv`` row (an OutputError when it does not read)."""
+    try:
+        return point_key(r["model"], Params(*(float(r[name]) for name in SWEPT)))
+    except (ValueError, TypeError):
+        raise OutputError(f"{path}, line {number}: its parameters do not read as numbers: "
+                          "the file was damaged; repair or remove that line, or use another "
+                          "--out") from None
+
+
+def _checked_rows(path, rows, pl):
+    """The points of ``sweep.csv``'s ``rows``, in order, each checked to belong to this
+    run: given the same ``--n --method --elastic`` and a point of its grid (an
+    OutputError, one line, naming the first that is not)."""
+    planned, keys = pl.points(), []
     for number, r in enumerate(rows, start=2):
-        try:
-            params = Params(*(float(r[name]) for name in SWEPT))
-            n = int(float(r["n"]))
-        except (ValueError, TypeError):
-            raise OutputError(f"{path}, line {number}: its parameters do not read as numbers: "
-                              "the file was damaged; repair or remove that line, or use another "
-                              "--out") from None
-        if n != pl.n or r["elastic"] != pl.elastic:
-            raise OutputError(f"--resume: {path} holds points solved with n = {n}, elastic "
-                              f"{r['elastic']} (line {number}); this run has --n {pl.n}, "
-                              f"--elastic {pl.elastic}: use the same options or another --out")
-        done.add(point_key(r["model"], params))
-    return done
+        key = _row_key(path, number, r)
+        given = (r["option_n"], r["option_method"], r["elastic"])
+        if given != (str(pl.n), pl.method, pl.elastic):
+            raise OutputError(f"--resume: {path}, line {number}, holds a point of a run with "
+                              f"--n {given[0]} --method {given[1]} --elastic {given[2]}; this "
+                              f"run has --n {pl.n} --method {pl.method} --elastic {pl.elastic}: "
+                              "use the same options or another --out")
+        if key not in planned:
+            shown = ", ".join(f"{name} = {v:g}" for name, v in zip(SWEPT, key[1:]))
+            raise OutputError(f"--resume: {path}, line {number}, holds a point this run does "
+                              f"not have ({key[0]}, {shown}): it was another sweep (other "
+                              "values, ranges or --model); use the same options or another "
+                              "--out")
+        keys.append(key)
+    return keys
+
+
+def _consistent(csv_path, rows, index, whole, keys):
+    """How many rows of ``sweep.csv``, from the first, to keep: those whose profile is whole
+    in the store.  The store's index rows follow ``sweep.csv``'s one to one (each point
+    appends its profile, its index row, then its CSV row), so row ``i`` keeps only if
+    index row ``i`` is its profile and whole; two whole rows of other points at one
+    place are no crash's doing (an OutputError)."""
+    for i, (r, key) in enumerate(zip(rows, keys)):
+        if i >= len(index):
+            break
+        want = profile_key(r["model"], *key[1:5])
+        if index[i]["key"] != want:
+            raise OutputError(f"--resume: {csv_path}, line {i + 2}, is the point {want} but "
+                              f"line {i + 2} of profiles_index.csv is {index[i]['key']}: the "
+                              "two files are not one run's records; use another --out")
+    return min(len(rows), whole)
+
+
+class _Repair:
+    """What ``--resume`` found and kept (for its note on stderr)."""
+
+    def __init__(self, rows, kept, table_dropped, store_dropped):
+        self.rows, self.kept = rows, kept
+        self.table_dropped, self.store_dropped = table_dropped, store_dropped
+
+    def note(self) -> str | None:
+        if not (self.table_dropped or self.store_dropped):
+            return None
+        return (f"--resume repaired what a crash left: kept {self.kept} points, dropped "
+                f"{self.table_dropped} rows of sweep.csv and {self.store_dropped} of "
+                "profiles_index.csv (a torn row, a profile without its row, data lost); "
+                "the points lost are solved again")
 
 
 class _Writer:
     """Appends one CSV row and one profile per solved point, flushed at once; raises
     :class:`~xec_nlp.cli.common.Interrupted` after writing when Ctrl-C was pressed."""
 
-    def __init__(self, table, store, scale, bar, quiet, stop):
+    def __init__(self, table, store, scale, bar, quiet, stop, options=(None, None)):
         self.table, self.store, self.scale, self.bar, self.quiet = table, store, scale, bar, quiet
+        self.options = options            # (--n, --method) of the run, written in every row
         self.stop = stop
         self.failed = self.written = 0
 
@@ -254,6 +331,8 @@ class _Writer:
         # the profile first: the CSV row is the record that the point is done (--resume)
         self.store.append(sol.model, p.k, p.w, p.s, p.b, sol.profile)
         row = sol.as_row()
+        row.setdefault("method", sol.method)
+        row.update(option_n=self.options[0], option_method=self.options[1])
         if self.scale is not None:
             row.update(sol.physical_row(*self.scale))
         self.table.append(row)
@@ -269,33 +348,53 @@ class _Writer:
 
 
 def open_outputs(pl: Plan, out, resume):
-    """The folder's ``sweep.csv`` table and profile store, checked first (reading only; the
-    caller holds the folder's lock): a damaged file, a store that disagrees with its index
-    or with ``sweep.csv``, or other options than the stored run's are an
-    :class:`~xec_nlp.records.OutputError` naming the file, and nothing is changed; then
-    opened, which drops a torn last row or a profile written but not indexed."""
-    fields = ROW_FIELDS + (SI_FIELDS if pl.scale is not None else ())
+    """The folder's ``sweep.csv`` table and profile store, and the points already done.
+
+    On ``resume`` everything is checked first, reading only (the caller holds the
+    folder's lock): other options than the stored run's (``run.json``, and each row's
+    own), a point outside this run's grid, a file no crash can leave (another header,
+    not UTF-8, a row damaged before the last, an index whose rows do not follow one
+    another) are an :class:`~xec_nlp.records.OutputError` naming the file, and nothing is
+    changed.  Then the folder is repaired to the longest consistent prefix: the rows of
+    ``sweep.csv`` whose profile is whole in the store, and their profiles; everything
+    after them (a torn row, a profile whose row is missing, rows whose profile was lost,
+    a torn index row, data beyond the index) is cut off, so the points it held are
+    solved again.  Every step only truncates a file to a prefix of itself, so a crash
+    during the repair leaves a folder the next ``--resume`` repairs.
+
+    Without ``resume`` the folder's outputs start anew (``run.json`` is removed first
+    and written last, so a crash in between leaves no manifest that misdescribes the
+    files).  Returns ``(table, store, done, repair)``."""
+    fields = sweep_fields(pl.scale is not None)
     csv_path = os.path.join(out, "sweep.csv")
-    check_manifest(out, {"command": PROG, "n": pl.n, "method": pl.method,
-                         "elastic": pl.elastic, "si_columns": pl.scale is not None}, resume)
-    done = set()
-    if resume:
-        rows = read_table(csv_path, fields) if os.path.exists(csv_path) else []
-        done = _done_rows(csv_path, rows, pl)
-        stored = check_resumable(out)
-        lost = [r for r in rows if profile_key(r["model"], *(float(r[x]) for x in
-                                                              ("k", "w", "s", "b"))) not in stored]
-        if lost:
-            raise OutputError(f"--resume: {len(lost)} points of {csv_path} have no profile in "
-                              f"{os.path.join(out, 'profiles_index.csv')}: the store lost them; "
-                              "use another --out")
-    table = Table(csv_path, fields, resume=resume)
+    options = pl.options()
+    if not resume:
+        manifest = os.path.join(out, "run.json")
+        if os.path.exists(manifest):
+            os.remove(manifest)
+        table = Table(csv_path, fields, resume=False)
+        try:
+            store = ProfileStore(out, resume=False)
+        except BaseException:
+            table.close()
+            raise
+        write_manifest(out, options)
+        return table, store, set(), None
+    compare_manifest(out, options)
+    rows = read_table(csv_path, fields) if os.path.exists(csv_path) else []
+    keys = _checked_rows(csv_path, rows, pl)
+    index, whole = scan(out)
+    keep = _consistent(csv_path, rows, index, whole, keys)
+    done = set(keys[:keep])
+    table = Table(csv_path, fields, resume=True, keep=lambda found: found[:keep])
     try:
-        store = ProfileStore(out, resume=resume)
+        store = ProfileStore(out, resume=True, keep=keep)
     except BaseException:
         table.close()
         raise
-    return table, store, done
+    if read_manifest(out) is None:
+        write_manifest(out, options)
+    return table, store, done, _Repair(len(rows), keep, table.dropped, store.dropped)
 
 
 def xec_solver(pl: Plan):
@@ -305,19 +404,34 @@ def xec_solver(pl: Plan):
     return (AutoXECModel if pl.method == "auto" else XECModel)(n=pl.n, elastic=pl.elastic)
 
 
+@contextlib.contextmanager
+def _writing(out):
+    """An OSError while the outputs are written (a full disk, a file made read-only, a
+    folder removed) as an OutputError naming the file: one line, exit 2."""
+    try:
+        yield
+    except OSError as err:
+        where = f" {err.filename}" if err.filename else f" in {out}"
+        raise OutputError(f"cannot write{where}: {err.strerror or err}; what was written is "
+                          "whole (--resume continues once the cause is fixed)") from None
+
+
 def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambda: False) -> dict:
     """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...,
     "written": ...}``.  One run at a time per folder (:class:`~xec_nlp.records.FolderLock`);
     ``stop()`` true after a point: :class:`~xec_nlp.cli.common.Interrupted`."""
     out = check_folder(out)
-    with FolderLock(out, PROG):
-        table, store, done = open_outputs(pl, out, resume)
+    with FolderLock(out, PROG), _writing(out):
+        table, store, done, repair = open_outputs(pl, out, resume)
+        note = repair.note() if repair is not None else None
+        if note:
+            print(f"{PROG}: note: {note}", file=sys.stderr)
         solvers = {"tea": TEAModel(n_profile=pl.n, elastic=pl.elastic), "xec": xec_solver(pl)}
         timing = {}
-        todo_total = sum(point_key(m, pl.point(m, f, v)) not in done for m in pl.models
-                         for f in pl.rows() for v in pl.values[pl.along])
+        todo_total = len(pl.points() - done)
         with progress(total=todo_total, desc="sweep", unit="pt") as bar:
-            writer = _Writer(table, store, pl.scale, bar, quiet, stop)
+            writer = _Writer(table, store, pl.scale, bar, quiet, stop,
+                             options=(pl.n, pl.method))
             try:
                 for model in pl.models:
                     for fixed in pl.rows():

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..analyse.continuation import continuation
 from ..model.solution import ROW_FIELDS, TEXT_FIELDS
+from .sweep_options import RUN_TEXT_FIELDS
 
 MORPHOLOGY_KS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200)
 
@@ -21,7 +22,7 @@ MORPHOLOGY_KS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200)
 def _read_table(path):
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    text = set(TEXT_FIELDS)
+    text = set(TEXT_FIELDS) | set(RUN_TEXT_FIELDS)
     keys = rows[0].keys() if rows else ROW_FIELDS
     return {key: np.array([r[key] if key in text else float(r[key]) for r in rows]) for key in keys}
 

@@ -36,6 +36,16 @@ LABELS = {"k": "rigidity k = K R0/gamma", "w": "adhesion w = W/gamma",
           "s_gf": "gel-fluid interfacial tension / gamma (default 0)"}
 FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
 
+#: the columns ``sweep.csv`` adds to a solution's own (``ROW_FIELDS``, whose ``n`` and
+#: ``elastic`` say what solved the point): ``method``, the transcription that solved it
+#: (``profile`` or ``meniscus``; ``--method auto`` picks one by k), and the options the
+#: run was given, ``option_n`` (``--n``; the auto method solves k >= 30 on the meniscus
+#: with n // 4 segments, which the row's ``n`` records) and ``option_method``
+#: (``--method``).  ``--resume`` compares these with its own options.
+RUN_FIELDS = ("method", "option_n", "option_method")
+#: the text columns among them
+RUN_TEXT_FIELDS = ("method", "option_method")
+
 
 def _flags(name):
     """Option strings of a parameter: ``--k --kmin --kmax --nk``; ``--s-gel --s-gel-min
