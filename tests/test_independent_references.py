@@ -252,3 +252,116 @@ def test_hanging_drops_limit_and_consistency():
     assert all(a < b for a, b in zip(heights, heights[1:]))
     with pytest.raises(ValueError, match="hanging_limit"):
         sessile_drop(theta, 1.001 * limit)
+
+
+# ----------------------------------------------------------------------------- goniometer
+
+from independent.goniometer import fill_polygon, render  # noqa: E402
+
+
+def crossings(values, level):
+    """Sub-pixel positions where ``values`` (a row or column) crosses ``level``."""
+    v = np.asarray(values, dtype=float) - level
+    above = v > 0
+    i = np.flatnonzero(above[:-1] != above[1:])
+    return i + v[i] / (v[i] - v[i + 1])
+
+
+def test_fill_polygon_area_and_antialiasing():
+    square = np.array([[10.3, 5.2], [30.3, 5.2], [30.3, 17.7], [10.3, 17.7]])
+    cover = fill_polygon(square, (30, 40))
+    assert cover.sum() == pytest.approx(20.0 * 12.5, abs=0.5)
+    assert set(np.unique(cover)) <= set(np.arange(17) / 16)        # 4 x 4 samples a pixel
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    disc = np.column_stack([20 + 9.5 * np.cos(t), 15 + 9.5 * np.sin(t)])
+    assert fill_polygon(disc, (30, 40)).sum() == pytest.approx(math.pi * 9.5 ** 2, rel=3e-3)
+
+
+@pytest.mark.parametrize("theta, bond, r0_px", [(60.0, 0.3, 120.0), (120.0, 1.0, 90.0)])
+def test_rendered_drop_meets_the_slab_at_the_truth_contact_points(theta, bond, r0_px):
+    """In the rows just above the baseline the dark run's ends (the half-grey crossings)
+    follow the profile; extrapolated to the baseline they land on the truth's contact
+    points within 0.5 px."""
+    img, truth = render([{"theta": theta, "bond": bond}], R0_px=r0_px, psf=0.0, noise=None,
+                        bits=None, baseline_row=300.4)
+    drop = truth["drops"][0]
+    g = truth["greys"]
+    base = truth["baseline_row"]
+    left, right, heights = [], [], []
+    for row in range(int(math.floor(base)) - 8, int(math.floor(base - 1.0)) + 1):
+        xs = crossings(img[row], 0.5 * (g["air"] + g["drop"]))
+        assert len(xs) == 2, (row, xs)
+        left.append(xs[0]), right.append(xs[1]), heights.append(base - row)
+        # the profile's half-width at this height
+        p = drop["profile"]
+        k = np.argmin(np.abs(p[:20, 1] * r0_px - (base - row)))
+        assert xs[1] - drop["centre"][0] == pytest.approx(p[k, 0] * r0_px, abs=0.35)
+    for side, truth_point in ((left, drop["contact_left"]), (right, drop["contact_right"])):
+        fit = np.polynomial.polynomial.polyfit(heights, side, 2)
+        assert fit[0] == pytest.approx(truth_point[0], abs=0.5)
+    assert drop["contact_left"][1] == drop["contact_right"][1] == pytest.approx(base)
+
+
+@pytest.mark.parametrize("tilt", [0.0, 1.5])
+def test_slab_and_stage_lines_where_the_truth_says(tilt):
+    img, truth = render([{"theta": 90.0, "bond": 0.3}], R0_px=80.0, tilt_deg=tilt, psf=1.0,
+                        noise=None, bits=None, haze_width=0.0)
+    g = truth["greys"]
+    rows, cols = img.shape
+
+    def line_row(line, col):
+        (c0, r0), (c1, r1) = line
+        return r0 + (col - c0) * (r1 - r0) / (c1 - c0)
+
+    (corner,) = truth["slab_corners"]                    # the slab runs off the right border
+    assert truth["slab_top"][1][0] == pytest.approx(cols - 0.5)
+    found = []
+    for col in range(int(corner[0]) + 10, cols - 5, 7):  # slab, away from the drop
+        if abs(col - truth["drops"][0]["centre"][0]) < 110:
+            continue
+        xs = crossings(img[:, col], 0.5 * (g["air"] + g["slab"]))
+        found.append(xs[0] - line_row(truth["slab_top"], col))
+    assert len(found) > 20 and np.max(np.abs(found)) < 0.3, found
+    # the stage's top line shows where the slab does not stand on it
+    stage_end = truth["stage_top"][0]
+    for col in range(int(stage_end[0]) + 3, int(corner[0]) - 3):
+        xs = crossings(img[:, col], 0.5 * (g["air"] + g["stage"]))
+        assert xs[0] == pytest.approx(line_row(truth["stage_top"], col), abs=0.3)
+    slope = (truth["slab_top"][1][1] - truth["slab_top"][0][1]) / (truth["slab_top"][1][0] - truth["slab_top"][0][0])
+    assert slope == pytest.approx(-math.tan(math.radians(tilt)), abs=1e-12)
+
+
+def test_render_is_deterministic_with_a_seed():
+    kw = dict(drops=[{"theta": 45.0, "bond": 0.5}, {"theta": 100.0, "bond": 0.5, "R0_px": 60}],
+              R0_px=70.0, tilt_deg=0.7, reflection=0.3, spot=0.4, noise="poisson")
+    a, ta = render(seed=3, **kw)
+    b, _ = render(seed=3, **kw)
+    c, _ = render(seed=4, **kw)
+    assert a.dtype == np.uint8 and np.array_equal(a, b) and not np.array_equal(a, c)
+    assert len(ta["drops"]) == 2
+    d16, _ = render(seed=3, bits=16, noise="gaussian", **{k: v for k, v in kw.items() if k != "noise"})
+    assert d16.dtype == np.uint16 and d16.max() > 255
+
+
+def test_needle_spot_reflection_and_border():
+    common = dict(drops=[{"theta": 70.0, "bond": 0.2, "col": 250.0}], R0_px=90.0, psf=0.8,
+                  noise=None, bits=None, haze_width=0.0)
+    touching, t = render(needle="touching", spot=0.5, reflection=0.35, **common)
+    above, _ = render(needle="above", **common)
+    plain, _ = render(**common)
+    drop, g = t["drops"][0], t["greys"]
+    col = int(round(drop["apex"][0]))
+    apex_row = int(round(drop["apex"][1]))
+    mid = 0.5 * (g["air"] + g["needle"])
+    assert touching[: apex_row + 5, col].max() < mid          # needle into the drop: no air
+    assert above[: apex_row + 5, col].max() > mid             # an air gap under the needle
+    assert t["needle"]["touching"] and t["needle"]["left"][1] == pytest.approx(apex_row + 2, abs=1.0)
+    centre_row = int(round(drop["apex"][1] + drop["height_px"] / 2))
+    assert touching[centre_row, col] > plain[centre_row, col] + 0.2   # the bright spot
+    below = int(round(t["baseline_row"] + 10))
+    assert touching[below, col] < plain[below, col] - 0.02            # the mirror image
+    # a drop near the border: its contact points close to the frame's edge, still on the slab
+    img, tb = render([{"theta": 60.0, "bond": 0.3, "col": 500.0}], R0_px=80.0)
+    assert 639.5 - tb["drops"][0]["contact_right"][0] < 10
+    with pytest.raises(ValueError, match="slab"):
+        render([{"theta": 60.0, "bond": 0.3, "col": 60.0}], R0_px=80.0)
