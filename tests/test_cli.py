@@ -290,3 +290,69 @@ def test_sweep_csv_carries_the_notes(tmp_path):
     assert done.returncode == 0, done.stderr
     notes = {round(math.log10(float(r["k"]))): r["notes"] for r in read_rows(out / "sweep.csv")}
     assert "lies outside" in notes[-4] and notes[-3] == notes[-2] == ""   # 1e-3 is inside
+
+
+def test_the_readmes_two_commands_run_and_resume(tmp_path):
+    """``xec-sweep --out sweep_out`` then ``xec-sweep --out sweep_out --resume`` (on a small
+    grid that reaches k >= 30, where --method auto solves on the meniscus with n // 4 = 50
+    segments: the second command used to exit 2, reading that n as another --n)."""
+    import os
+    import shutil
+    script = shutil.which("xec-sweep", path=os.path.dirname(sys.executable))
+    cmd = [script] if script else [sys.executable, "-m", "xec_nlp.cli.sweep"]
+    grid = ["--kmin", "1", "--kmax", "100", "--nk", "3"]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    first = subprocess.run(cmd + ["--out", "sweep_out"] + grid, cwd=tmp_path, env=env,
+                           capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    out = tmp_path / "sweep_out"
+    rows = read_rows(out / "sweep.csv")
+    assert len(rows) == 6
+    men = [r for r in rows if r["method"] == "meniscus"]
+    assert [float(r["k"]) for r in men] == [100.0] and men[0]["n"] == "50"
+    assert {r["option_n"] for r in rows} == {"200"} and {r["option_method"] for r in rows} == {"auto"}
+    before = {name: (out / name).read_bytes() for name in
+              ("sweep.csv", "profiles.f8", "profiles_index.csv")}
+    again = subprocess.run(cmd + ["--out", "sweep_out", "--resume"] + grid, cwd=tmp_path,
+                           env=env, capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    assert {name: (out / name).read_bytes() for name in before} == before   # nothing redone
+    assert (out / "energy_terms.png").stat().st_size > 0
+    other = subprocess.run(cmd + ["--out", "sweep_out", "--resume", "--n", "100"] + grid,
+                           cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert other.returncode == 2 and "--n 200 there, 100 now" in other.stderr
+    assert len(other.stderr.strip().splitlines()) == 1, other.stderr
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc (Linux)")
+def test_solve_plot_to_a_path_that_cannot_be_written_is_refused_before_the_solve(
+        monkeypatch, capsys):
+    from xec_nlp.cli.solve import main
+    from xec_nlp.solve import api
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("solved before --plot was checked")
+    monkeypatch.setattr(api, "solve_xec", no_solve)
+    assert main(["--k", "1", "--plot", "/proc/x.png"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--plot /proc/x.png cannot be written" in err, err
+    done = run("solve", "--k", 1, "--plot", "/proc/x.png")      # the command as users run it
+    assert done.returncode == 2 and "Traceback" not in done.stderr and "--plot" in done.stderr
+
+
+def test_solve_plot_that_fails_to_save_is_one_line(tmp_path, monkeypatch, capsys):
+    """A savefig that fails after the check (a full disk): one line naming --plot, exit 2."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from xec_nlp.cli.solve import main
+
+    def full_disk(self, *args, **kwargs):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(Figure, "savefig", full_disk)
+    png = tmp_path / "p.png"
+    assert main(["--k", "1", "--n", "30", "--plot", str(png)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.splitlines()[-1] == f"xec-solve: --plot {png} cannot be written: No space left on device"
+    assert not png.exists()           # the check's probe left no empty file behind

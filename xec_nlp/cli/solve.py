@@ -202,13 +202,22 @@ PLOT_FORMATS = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", 
 
 
 def check_plot(path):
-    """ValueError unless ``path`` is a figure file matplotlib writes, in a folder that exists."""
+    """ValueError unless ``path`` is a figure file matplotlib writes, in a folder that exists,
+    and can be opened for writing (tried, and the file removed again if it was new)."""
     if not os.path.isdir(os.path.dirname(os.path.abspath(path))):
         raise ValueError(f"--plot {path}: its folder does not exist")
     if os.path.isdir(path):
         raise ValueError(f"--plot {path} is a folder: give a file name such as profile.png")
     if not path.lower().endswith(PLOT_FORMATS):
         raise ValueError(f"--plot {path}: give a file ending in one of {' '.join(PLOT_FORMATS)}")
+    existed = os.path.exists(path)
+    try:                                  # can it be written? (before the solve, not after)
+        with open(path, "ab"):
+            pass
+        if not existed:
+            os.remove(path)
+    except OSError as err:
+        raise ValueError(f"--plot {path} cannot be written: {err.strerror or err}") from None
 
 
 @command(PROG)
@@ -239,8 +248,13 @@ def main(argv=None) -> int:
         from ..plotting import plot_solution
         ax = plot_solution(sol)
         ax.figure.tight_layout()
-        ax.figure.savefig(args.plot, dpi=130)
-        plt.close(ax.figure)
+        try:
+            ax.figure.savefig(args.plot, dpi=130)
+        except OSError as err:            # a full disk, a folder gone since the check
+            return usage_error(PROG, f"--plot {args.plot} cannot be written: "
+                                     f"{err.strerror or err}")
+        finally:
+            plt.close(ax.figure)
     if not sol.success:
         print(f"{PROG}: the solve did not converge: IPOPT status {sol.status} after "
               f"{sol.iterations} iterations (the values shown are the last iterate)", file=sys.stderr)
