@@ -368,6 +368,8 @@ def open_outputs(pl: Plan, out, resume):
     fields = sweep_fields(pl.scale is not None)
     csv_path = os.path.join(out, "sweep.csv")
     options = pl.options()
+    if os.path.isdir(csv_path):
+        raise OutputError(f"{csv_path} is a folder, not a CSV file: remove or rename it")
     if not resume:
         manifest = os.path.join(out, "run.json")
         if os.path.exists(manifest):
