@@ -62,19 +62,21 @@ def _edges(img, truth, contrast, inside=1.0, span=None):
     return np.array(outer), np.array(inner), g, s
 
 
-@pytest.mark.parametrize("px, rim_um, tilt, psf",
-                         [(0.16, 1.6, 0.0, 0.0), (0.1, 1.0, 1.5, 0.0), (0.25, 2.5, -2.0, 1.0)])
-def test_outline_and_rim_width_where_asked(px, rim_um, tilt, psf):
-    img, truth = tr.one_sphere(rim_um, k=10.0, w=1.6, R0_um=12.0, pixel_size=px, tilt_deg=tilt,
-                               rim_contrast=0.5, **{**CLEAN, "psf_px": psf})
+@pytest.mark.parametrize("px, rim_um, contrast, tilt, psf, R0_um",
+                         [(0.16, 1.6, 0.5, 0.0, 0.0, 12.0), (0.1, 1.0, 0.8, 1.5, 0.0, 12.0),
+                          (0.25, 2.5, 0.2, -2.0, 1.0, 12.0), (0.2, 0.5, 0.25, 0.0, 0.0, 12.0),
+                          (0.3, 3.0, 0.5, 0.0, 0.0, 6.0)])
+def test_outline_and_rim_width_where_asked(px, rim_um, contrast, tilt, psf, R0_um):
+    img, truth = tr.one_sphere(rim_um, k=0.4 * R0_um, w=1.7, R0_um=R0_um, pixel_size=px,
+                               tilt_deg=tilt, rim_contrast=contrast, **{**CLEAN, "psf_px": psf})
     t = truth[0]
-    outer, inner, g, s = _edges(img, t, 0.5)
-    assert np.all(np.isfinite(outer)) and len(outer) > 20
+    outer, inner, g, s = _edges(img, t, contrast)
+    assert np.all(np.isfinite(outer)) and len(outer) >= 5
     assert np.max(np.abs(outer)) < 0.3                      # the outline where the truth says
     assert np.max(np.abs(-inner - rim_um / px)) < 0.3       # the rim as wide as asked
     if not psf:                                             # its darkness as asked
-        darkest = g[:, (s > -0.4 * rim_um / px) & (s < -1)].min(axis=1)
-        assert abs(np.median(darkest) - 0.5) < 0.01
+        darkest = g[:, (s > -0.5 * rim_um / px) & (s < -0.5)].min(axis=1)
+        assert np.all(np.abs(darkest - (1 - contrast)) < 0.01)
 
 
 def test_signed_distance_zero_on_the_outline_and_sign():
@@ -147,11 +149,11 @@ def test_silhouette_and_lensing_controls():
     rr, cc = np.mgrid[0:img.shape[0], 0:img.shape[1]]
     d = tr.signed_distance(truth[0], cc, rr)
     assert np.all(img[(d < -1) & (rr < truth[0]["foot_px"][1] - 2)] == pytest.approx(0.3))
-    img, truth = tr.one_sphere(1.0, k=10.0, w=1.6, R0_um=15.0, pixel_size=0.2, kind="lensing",
+    img, truth = tr.one_sphere(1.0, k=10.0, w=1.6, R0_um=12.0, pixel_size=0.25, kind="lensing",
                                **CLEAN)
-    assert truth[0]["look"]["rim_um"] >= 6 and truth[0]["look"]["spot"] > 0
+    assert truth[0]["look"]["rim_um"] == 5.0 and truth[0]["look"]["spot"] > 0
     outer, inner, _, _ = _edges(img, truth[0], 0.75)
-    assert np.max(np.abs(outer)) < 0.3 and np.max(np.abs(-inner - 6.0 / 0.2)) < 0.3
+    assert np.max(np.abs(outer)) < 0.3 and np.max(np.abs(-inner - 5.0 / 0.25)) < 0.3
 
 
 def test_field_spheres_apart_whole_and_polydisperse():

@@ -111,7 +111,7 @@ class _Polyline:
         """Whether each point lies within ``reach`` of the curve's vertices."""
         return self.tree.query(pts, distance_upper_bound=reach)[0] < np.inf
 
-    def segments(self, guides, k=2, window=4):
+    def segments(self, guides, k=2, window=8):
         """The candidate segments of points near ``guides`` (their starts, ends - starts
         and squared lengths, ``(N, S, ...)``): those next to the guides' k nearest vertices."""
         m = len(self.v)
@@ -431,7 +431,7 @@ def one_sphere(rim_um=1.0, *, k=10.0, w=1.6, R0_um=20.0, pixel_size=0.16, rim_co
 
     ``kind``: ``"transparent"`` (the look from the arguments), ``"silhouette"`` (the
     whole inside dark: grey ``1 - max(rim_contrast, 0.7)``, no rim, no spot) or
-    ``"lensing"`` (the classic look: a rim of at least 6 um, contrast 0.75, around a
+    ``"lensing"`` (the classic look: a rim of at least 5 um, contrast 0.75, around a
     bright inside with a focal spot at the centre).  Other keyword arguments: keys of
     :data:`LOOK`, or ``glass_row``, ``light_angle_deg``, ``ss`` of :func:`render`.
     Returns ``(image, truth)`` as :func:`render`.
@@ -441,7 +441,7 @@ def one_sphere(rim_um=1.0, *, k=10.0, w=1.6, R0_um=20.0, pixel_size=0.16, rim_co
     if kind == "silhouette":
         look.update(inside=1 - max(rim_contrast, 0.7), rim_um=0.0, spot=0.0)
     elif kind == "lensing":
-        look.update(rim_um=max(rim_um, 6.0), rim_contrast=0.75, spot=spot or 0.4, spot_at="centre")
+        look.update(rim_um=max(rim_um, 5.0), rim_contrast=0.75, spot=spot or 0.4, spot_at="centre")
     elif kind != "transparent":
         raise ValueError(f"kind must be 'transparent', 'silhouette' or 'lensing', got {kind!r}")
     margin = 0.6 * R0_um if margin_um is None else margin_um
