@@ -10,13 +10,15 @@ public ``xec_nlp.fit_field(image, pixel_size)`` and its default library.  The ca
 field of four spheres R0 6-45 um with a 1.6 um rim at 0.16 um a pixel; one sphere R0
 20 um with a 1 um rim; a 2.5 um rim with and without a focal spot; rims of 0.5, 1, 2
 and 3 um; half-contrast rims in noise; a small tilt; a brighter inside with halo, spot
-and mirror image; spheres of different materials; and as controls the classic looks, a
-thick 6-8 um lensing rim around a bright inside and a dark silhouette.
+and mirror image; spheres of different materials; a sphere cut by the frame's border;
+and as controls the classic looks, a thick 6-8 um lensing rim around a bright inside
+and a dark silhouette.
 
 A sphere is *within* when k is within 10 %, w within 0.02 and R0 within 1 % of the
 truth, or the error is at most 2.5 sigma with that sigma at most 2.5x the tolerance;
 *off* when fitted but not within (its flags said); *refused* with the reason the reader
-gave; *not found* when no object read stands within half a radius of its axis' foot.
+gave; *not found* when no object read stands within half a radius of its axis' foot.  A
+sphere cut by a border should be refused (``cut left, refused``).
 """
 import argparse
 import math
@@ -57,6 +59,9 @@ def _cases():
         ("three materials, 1.2 um rims, 0.3 um/px",
          lambda s: tr.field(3, R0_um=[12.0, 30.0, 18.0], k=[3.0, 20.0, 8.0], w=[1.9, 1.5, 1.7],
                             rim_um=1.2, pixel_size=0.3, seed=s)),
+        ("three spheres, the first cut by the left border",
+         lambda s: tr.field(3, R0_um=[20.0, 15.0, 10.0], rim_um=1.0, pixel_size=0.2, shift_um=25.0,
+                            seed=s)),
         ("control: lensing, 6 um rim around a bright inside",
          lambda s: one(6.0, R0_um=25.0, pixel_size=0.25, kind="lensing", seed=s)),
         ("control: lensing, 8 um rim", lambda s: one(8.0, R0_um=30.0, pixel_size=0.3,
@@ -82,8 +87,20 @@ def fit_case(image, truth):
     px = truth[0]["pixel_size"]
     try:
         view = xec_nlp.fit_field(image, px)
-    except ValueError as err:
-        return [("view refused", "", "", "", str(err))] * len(truth)
+    except Exception as err:              # a report of every case: a failure is a row
+        why = str(err) if isinstance(err, ValueError) else f"{type(err).__name__}: {err}"
+        return [("view refused", "", "", "", why)] * len(truth)
+    out = []
+    for t, (verdict, *rest) in zip(truth, _verdicts(view, truth, px)):
+        if t["cut"]:                      # refused is right for it
+            fitted = verdict in ("within", "off")
+            verdict = f"cut {t['cut']}, " + ("fitted" if fitted else verdict)
+        out.append((verdict, *rest))
+    return out
+
+
+def _verdicts(view, truth, px):
+    """Per sphere of the truth, what the view's nearest object says of it."""
     out = []
     for t in truth:
         fc, fr = t["foot_px"]
