@@ -3,6 +3,7 @@ forms and identities, so that the package can be checked against them.
 
 Nothing here imports xec_nlp.
 """
+import functools
 import math
 
 import numpy as np
@@ -10,9 +11,11 @@ import pytest
 from scipy.integrate import quad, simpson
 
 from independent import young_laplace as yl
-from independent.young_laplace import drop_energy, hanging_limit, sessile_drop, spherical_cap
+from independent.young_laplace import drop_energy, hanging_limit, spherical_cap
 
 V0 = 4.0 * math.pi / 3.0
+#: the reference drops, each solved once for the module (tests do not modify them)
+sessile_drop = functools.lru_cache(maxsize=None)(yl.sessile_drop)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -187,7 +190,7 @@ def test_tolerance_refinement(monkeypatch):
     ref = sessile_drop(90.0, 1.0)
     monkeypatch.setattr(yl, "RTOL", 1e-9)
     monkeypatch.setattr(yl, "ATOL", 1e-11)
-    loose = sessile_drop(90.0, 1.0)
+    loose = yl.sessile_drop(90.0, 1.0)
     for key in ("height", "contact_radius", "apex_radius", "free_area", "z_moment"):
         assert loose[key] == pytest.approx(ref[key], abs=1e-8), key
 
@@ -195,7 +198,7 @@ def test_tolerance_refinement(monkeypatch):
 @pytest.mark.parametrize("theta", [0.0, 180.0, -5.0])
 def test_bad_angles(theta):
     with pytest.raises(ValueError, match="theta_deg"):
-        sessile_drop(theta, 0.1)
+        yl.sessile_drop(theta, 0.1)
 
 
 # ----------------------------------------------------------------------------- energy
@@ -221,8 +224,8 @@ def test_the_drop_minimises_its_energy(theta, bond):
 def test_energy_slope_in_bond_is_the_moment():
     """dE/dBo = int z dV at equilibrium (the shape's change costs nothing to first order)."""
     d = 1e-3
-    e = [drop_energy(sessile_drop(90.0, 0.5 + s), 0.5 + s) for s in (-d, d)]
-    assert (e[1] - e[0]) / (2 * d) == pytest.approx(sessile_drop(90.0, 0.5)["z_moment"], rel=1e-5)
+    e = [drop_energy(sessile_drop(90.0, 1.0 + s), 1.0 + s) for s in (-d, d)]
+    assert (e[1] - e[0]) / (2 * d) == pytest.approx(sessile_drop(90.0, 1.0)["z_moment"], rel=1e-5)
 
 
 # ----------------------------------------------------------------------------- hanging drops
@@ -251,7 +254,7 @@ def test_hanging_drops_limit_and_consistency():
     heights = [h_minus] + [d["height"] for d in drops]
     assert all(a < b for a, b in zip(heights, heights[1:]))
     with pytest.raises(ValueError, match="hanging_limit"):
-        sessile_drop(theta, 1.001 * limit)
+        yl.sessile_drop(theta, 1.001 * limit)
 
 
 # ----------------------------------------------------------------------------- goniometer

@@ -46,9 +46,12 @@ from scipy.optimize import brentq, minimize_scalar
 
 SPHERE_VOLUME = 4.0 * math.pi / 3.0
 SPHERE_AREA = 4.0 * math.pi
-#: tolerances of the ODE (DOP853)
+#: the ODE's integrator (any of solve_ivp's) and tolerances
+METHOD = "DOP853"
 RTOL = 1e-11
 ATOL = 1e-13
+#: tolerances of the root finding's first pass (its root is then polished at RTOL, ATOL)
+COARSE = (1e-8, 1e-10)
 
 __all__ = ["sessile_drop", "hanging_limit", "drop_energy", "spherical_cap", "SPHERE_VOLUME"]
 
@@ -100,8 +103,9 @@ def _curvature_rate(s, y, b, bond):      # dphi/ds
     return 2.0 / b + bond * y[1] - math.sin(y[2]) / y[0]
 
 
-def _run(b, bond, y0, span, events, dense=False):
-    return solve_ivp(_rhs, span, y0, method="DOP853", rtol=RTOL, atol=ATOL, args=(b, bond),
+def _run(b, bond, y0, span, events, dense=False, tol=None):
+    rtol, atol = (RTOL, ATOL) if tol is None else tol
+    return solve_ivp(_rhs, span, y0, method=METHOD, rtol=rtol, atol=atol, args=(b, bond),
                      events=events, dense_output=dense)
 
 
@@ -114,7 +118,7 @@ def _root_on(sol, lo, hi, theta):
     return brentq(lambda s: sol.sol(s)[2] - theta, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
 
 
-def _crossing(b, bond, theta, branch=1):
+def _crossing(b, bond, theta, branch=1, tol=None):
     """``(s, state)`` at the contact line: where ``phi = theta``, on ``branch`` 1 (the first
     crossing, phi rising, before phi's first maximum) or 2 (phi falling back through
     theta after that maximum; hanging drops only).  None when there is no such crossing.
@@ -138,13 +142,13 @@ def _crossing(b, bond, theta, branch=1):
         return y[0] - 1e-7 * s0 / 1e-4
     axis.terminal, axis.direction = True, -1.0
 
-    sol = _run(b, bond, y0, (s0, s_max), (hit, turn, axis))
+    sol = _run(b, bond, y0, (s0, s_max), (hit, turn, axis), tol=tol)
     if branch == 1:
         if len(sol.t_events[0]):
             return float(sol.t_events[0][0]), sol.y_events[0][0]
         if len(sol.t_events[1]) and sol.y_events[1][0][2] >= theta:
             # stepped over a nearly tangent crossing: again, with the dense output
-            sol = _run(b, bond, y0, (s0, sol.t_events[1][0]), (), dense=True)
+            sol = _run(b, bond, y0, (s0, sol.t_events[1][0]), (), dense=True, tol=tol)
             s = _root_on(sol, s0, sol.t[-1], theta)
             return s, sol.sol(s)
         return None
@@ -160,18 +164,18 @@ def _crossing(b, bond, theta, branch=1):
         return _curvature_rate(s, y, b, bond)
     bottom.terminal, bottom.direction = True, 1.0
 
-    rest = _run(b, bond, y_top, (s_top, s_top + s_max), (down, bottom, axis))
+    rest = _run(b, bond, y_top, (s_top, s_top + s_max), (down, bottom, axis), tol=tol)
     if len(rest.t_events[0]):
         return float(rest.t_events[0][0]), rest.y_events[0][0]
     if len(rest.t_events[1]) and rest.y_events[1][0][2] <= theta:
-        rest = _run(b, bond, y_top, (s_top, rest.t_events[1][0]), (), dense=True)
+        rest = _run(b, bond, y_top, (s_top, rest.t_events[1][0]), (), dense=True, tol=tol)
         s = _root_on(rest, s_top, rest.t[-1], theta)
         return s, rest.sol(s)
     return None
 
 
-def _volume(log_b, bond, theta, branch=1):
-    out = _crossing(math.exp(log_b), bond, theta, branch)
+def _volume(log_b, bond, theta, branch=1, tol=None):
+    out = _crossing(math.exp(log_b), bond, theta, branch, tol)
     return None if out is None else float(out[1][3])
 
 
@@ -258,12 +262,42 @@ def hanging_limit(theta_deg, volume=SPHERE_VOLUME) -> float:
 
 # ----------------------------------------------------------------------------- the drop
 
+def _root(f, lo, hi, ftol):
+    """The root of ``f(x, tol)`` in the bracket ``[lo, hi]``: Brent's method on the coarse
+    integration (COARSE), then secant steps on the fine one (RTOL, ATOL) from there (its
+    root is within ~1e-8 of the coarse one, so one or two steps reach ``|f| <= ftol``)."""
+    x0 = brentq(lambda x: f(x, COARSE), lo, hi, xtol=1e-10, rtol=1e-12, maxiter=200)
+    xa, xb = x0, x0 + 1e-7
+    fa, fb = f(xa, None), f(xb, None)
+    best = min((abs(fa), xa), (abs(fb), xb))
+    for _ in range(6):
+        if best[0] <= ftol or fb == fa:
+            break
+        xc = xb - fb * (xb - xa) / (fb - fa)
+        if abs(xc - x0) > 1e-5:                  # not the nearby fine root
+            break
+        xa, fa, xb, fb = xb, fb, xc, f(xc, None)
+        best = min(best, (abs(fb), xb))
+    if best[0] <= 100.0 * ftol:
+        return best[1]
+    # the secant strayed (near a fold the volume's slope vanishes): bracket the fine
+    # root around the coarse one, then Brent
+    step = 1e-7
+    while step < 1.0:
+        a, b = x0 - step, x0 + step
+        fa, fb = f(a, None), f(b, None)
+        if fa * fb <= 0:
+            return brentq(lambda x: f(x, None), a, b, xtol=1e-14, rtol=1e-14, maxiter=200)
+        step *= 4.0
+    raise RuntimeError("the fine root was not found near the coarse one")
+
+
 def _apex_radius(theta, bond, volume):
     """``(b, branch)`` of the drop of the family continuous with the cap."""
     cap = spherical_cap(math.degrees(theta), volume)["apex_radius"]
     if bond >= 0:
-        def f(lb):
-            v = _volume(lb, bond, theta)
+        def f(lb, tol=COARSE):
+            v = _volume(lb, bond, theta, 1, tol)
             if v is None:
                 raise RuntimeError(f"no contact line at b = {math.exp(lb)}, Bo = {bond}")
             return v - volume
@@ -279,7 +313,7 @@ def _apex_radius(theta, bond, volume):
             f_hi = f(hi)
         if lo == hi:
             return cap, 1
-        return math.exp(brentq(f, lo, hi, xtol=1e-14, rtol=1e-14, maxiter=200)), 1
+        return math.exp(_root(f, lo, hi, 1e-12 * volume)), 1
     # hanging: solve in capillary units along the family, below its fold
     lc = 1.0 / math.sqrt(-bond)
     target = volume / lc ** 3
@@ -290,20 +324,22 @@ def _apex_radius(theta, bond, volume):
             f"Bo = {bond:g}: the most negative Bo with an equilibrium is "
             f"{-(v_peak / volume) ** (2.0 / 3.0):.6g} (hanging_limit)")
     if target <= v_end:
-        def g(lb):
-            return _volume(lb, -1.0, theta, 1) - target
+        def g(lb, tol=None):
+            v = _volume(lb, -1.0, theta, 1, tol)   # None: at the branch's end, tangent
+            return (v_end if v is None else v) - target
         lo = min(math.log(cap / lc), lb_end)
-        while g(lo) > 0:
+        while g(lo, COARSE) > 0:
             lo -= math.log(2.0)
         if g(lb_end) == 0.0:
             return math.exp(lb_end) * lc, 1
-        return math.exp(brentq(g, lo, lb_end, xtol=1e-14, rtol=1e-14, maxiter=200)) * lc, 1
+        return math.exp(_root(g, lo, lb_end, 1e-12 * target)) * lc, 1
 
-    def g2(lb):
-        return _volume(lb, -1.0, theta, 2) - target
+    def g2(lb, tol=None):
+        v = _volume(lb, -1.0, theta, 2, tol)       # None: at the branch's end, tangent
+        return (v_end if v is None else v) - target
     if g2(lb_peak) == 0.0:
         return math.exp(lb_peak) * lc, 2
-    return math.exp(brentq(g2, lb_peak, lb_end, xtol=1e-14, rtol=1e-14, maxiter=200)) * lc, 2
+    return math.exp(_root(g2, lb_peak, lb_end, 1e-12 * target)) * lc, 2
 
 
 def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400) -> dict:
@@ -353,7 +389,7 @@ def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400) -> dict:
     s = np.linspace(s_end, 0.0, points)
     far = s >= s0
     # one integration from the apex to the contact line, the profile's points on the way
-    sol = solve_ivp(_rhs, (s0, s_end), _series(s0, b, bond), method="DOP853", rtol=RTOL,
+    sol = solve_ivp(_rhs, (s0, s_end), _series(s0, b, bond), method=METHOD, rtol=RTOL,
                     atol=ATOL, args=(b, bond), t_eval=s[far][::-1])
     y_end = sol.y[:, -1]
     height = float(y_end[1])
