@@ -9,8 +9,8 @@ here knows of IPOPT, meshes or start strategies.
 """
 
 from .params import Params, Units, b_over_k_from_poisson
-from .solution import Solution, SolverError
+from .solution import DetachmentError, Solution, SolverError
 from .terms import Term, elastic_law, model_terms
 
-__all__ = ["Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError", "Term",
-           "elastic_law", "model_terms"]
+__all__ = ["Params", "Units", "b_over_k_from_poisson", "Solution", "SolverError",
+           "DetachmentError", "Term", "elastic_law", "model_terms"]
