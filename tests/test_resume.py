@@ -340,3 +340,31 @@ def test_files_no_crash_can_leave_are_refused(reference, tmp_path, capsys, damag
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err and "xec-sweep:" in err, err
     assert {name: open(out / name, "rb").read() for name in FILES} == before
+
+
+def test_a_full_disk_is_one_line_and_resume_completes(reference, tmp_path, monkeypatch, capsys):
+    """The disk fills while a profile is written (half of it reaches the file): exit 2,
+    one line naming the file; once there is room, --resume completes the run."""
+    import errno
+
+    from xec_nlp.store import ProfileStore
+    real, calls = ProfileStore.append, []
+
+    def filling(self, model, k, w, s, b, profile):
+        calls.append(k)
+        if len(calls) == 5:
+            data = np.ascontiguousarray(profile, dtype="<f8").tobytes()
+            self._data.write(data[:len(data) // 2])
+            self._data.flush()
+            raise OSError(errno.ENOSPC, "No space left on device",
+                          os.path.join(self.folder, "profiles.f8"))
+        return real(self, model, k, w, s, b, profile)
+    monkeypatch.setattr(ProfileStore, "append", filling)
+    out = tmp_path / "run"
+    assert sweep_main(GRID + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "profiles.f8: No space left on device" in err[-1] and "--resume" in err[-1], err
+    assert "Traceback" not in "\n".join(err) and len(rows(out)) == 4
+    monkeypatch.setattr(ProfileStore, "append", real)
+    assert resume(out) == 0
+    same_as(reference[0], out)

@@ -412,6 +412,8 @@ def _writing(out):
     folder removed) as an OutputError naming the file: one line, exit 2."""
     try:
         yield
+    except BrokenPipeError:
+        raise                             # stderr's reader went away: the command's own case
     except OSError as err:
         where = f" {err.filename}" if err.filename else f" in {out}"
         raise OutputError(f"cannot write{where}: {err.strerror or err}; what was written is "
