@@ -206,3 +206,24 @@ def test_deterministic_with_its_seed_and_integer_output():
     air = np.median(d[:10])
     assert air == pytest.approx(td[0]["air_level"], rel=0.01)
     assert np.std(d[:10].astype(float)) / air == pytest.approx(1 / 30, rel=0.15)   # its SNR
+
+
+def test_shares_no_code_with_the_reader():
+    """Imports: numpy, scipy, matplotlib and the standard library; of xec_nlp only
+    solve_xec (the physical shapes, the truth), nothing of xec_nlp.measure."""
+    import ast
+    import inspect
+    tree = ast.parse(inspect.getsource(tr))
+    roots, used = set(), set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            roots |= {a.name.split(".")[0] for a in node.names}
+            assert not any(a.name.startswith("xec_nlp.") for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            roots.add((node.module or "").split(".")[0])
+            assert not (node.module or "").startswith("xec_nlp")
+        elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                and node.value.id == "xec_nlp":
+            used.add(node.attr)
+    assert roots <= {"__future__", "functools", "math", "numpy", "scipy", "matplotlib", "xec_nlp"}
+    assert used == {"solve_xec"}
