@@ -5,14 +5,14 @@ dark rim of 0.5-3 um along the outline, a bright focal spot, a faint halo outsid
     python -m scripts.reports.transparent_spheres [--md PAGE] [--seed 0] [--png FOLDER]
 
 The views are drawn by ``tests/independent/transparent.py`` (a signed distance to the
-solved outline, 4x supersampled; no code of ``xec_nlp.measure``) and fitted with the
-public ``xec_nlp.fit_field(image, pixel_size)`` and its default library.  The cases: a
-field of four spheres R0 6-45 um with a 1.6 um rim at 0.16 um a pixel; one sphere R0
-20 um with a 1 um rim; a 2.5 um rim with and without a focal spot; rims of 0.5, 1, 2
-and 3 um; half-contrast rims in noise; a small tilt; a brighter inside with halo, spot
-and mirror image; spheres of different materials; a sphere cut by the frame's border;
-and as controls the classic looks, a thick 6-8 um lensing rim around a bright inside
-and a dark silhouette.
+solved outline, 4x supersampled; no code of ``xec_nlp.measure``), its ``issue_cases()``,
+and fitted with the public ``xec_nlp.fit_field(image, pixel_size)`` and its default
+library.  The cases: a field of four spheres R0 6-45 um with a 1.6 um rim at 0.16 um
+a pixel; one sphere R0 20 um with a 1 um rim; a 2.5 um rim with and without a focal
+spot; rims of 0.5, 1, 2 and 3 um; half-contrast rims in noise; a small tilt; a brighter
+inside with halo, spot and mirror image; spheres of different materials; a sphere cut
+by the frame's border; and as controls the classic looks, a thick 6-8 um lensing rim
+around a bright inside and a dark silhouette.
 
 A sphere is *within* when k is within 10 %, w within 0.02 and R0 within 1 % of the
 truth, or the error is at most 2.5 sigma with that sigma at most 2.5x the tolerance;
@@ -31,43 +31,6 @@ import xec_nlp
 from tests.independent import transparent as tr
 
 from .._shared import add_markdown_option, markdown_output
-
-
-def _cases():
-    """(name, render(seed) -> (image, truth)) for every case."""
-    one = tr.one_sphere
-    return [
-        ("four spheres R0 6-45 um, 1.6 um rim, 0.16 um/px",
-         lambda s: tr.field(4, R0_um=(6.0, 45.0), rim_um=1.6, pixel_size=0.16, seed=s)),
-        ("one sphere R0 20 um, 1 um rim", lambda s: one(1.0, R0_um=20.0, seed=s)),
-        ("2.5 um rim, no spot", lambda s: one(2.5, R0_um=20.0, pixel_size=0.2, seed=s)),
-        ("2.5 um rim, focal spot 1.5x the air",
-         lambda s: one(2.5, R0_um=20.0, pixel_size=0.2, spot=0.5, seed=s)),
-        ("rim 0.5 um", lambda s: one(0.5, R0_um=15.0, k=5.0, w=1.8, seed=s)),
-        ("rim 1 um", lambda s: one(1.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
-        ("rim 2 um", lambda s: one(2.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
-        ("rim 3 um", lambda s: one(3.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
-        ("half-contrast 1 um rim, SNR 20",
-         lambda s: one(1.0, R0_um=20.0, rim_contrast=0.25, snr=20, seed=s)),
-        ("half-contrast 1.6 um rims, three spheres, SNR 30, PSF 1.5 px",
-         lambda s: tr.field(3, R0_um=(8.0, 30.0), rim_contrast=0.25, snr=30, psf_px=1.5, seed=s)),
-        ("tilt 1.5 deg, 1 um rim, halo +10 %",
-         lambda s: one(1.0, R0_um=20.0, tilt_deg=1.5, halo=0.1, seed=s)),
-        ("inside +10 %, 1.5 um rim, spot, halo, mirror, light 20 %, 16 bit",
-         lambda s: one(1.5, R0_um=25.0, pixel_size=0.25, inside=1.1, spot=0.4, halo=0.08,
-                       mirror=0.3, light=0.2, bits=16, noise="gaussian", seed=s)),
-        ("three materials, 1.2 um rims, 0.3 um/px",
-         lambda s: tr.field(3, R0_um=[12.0, 30.0, 18.0], k=[3.0, 20.0, 8.0], w=[1.9, 1.5, 1.7],
-                            rim_um=1.2, pixel_size=0.3, seed=s)),
-        ("three spheres, the first cut by the left border",
-         lambda s: tr.field(3, R0_um=[20.0, 15.0, 10.0], rim_um=1.0, pixel_size=0.2, shift_um=25.0,
-                            seed=s)),
-        ("control: lensing, 6 um rim around a bright inside",
-         lambda s: one(6.0, R0_um=25.0, pixel_size=0.25, kind="lensing", seed=s)),
-        ("control: lensing, 8 um rim", lambda s: one(8.0, R0_um=30.0, pixel_size=0.3,
-                                                     kind="lensing", seed=s)),
-        ("control: dark silhouette", lambda s: one(1.0, R0_um=20.0, kind="silhouette", seed=s)),
-    ]
 
 
 def within(fit, k, w, R0):
@@ -147,7 +110,7 @@ def main(argv=None):
             print(f"(the default library's b/k {library.b_over_k:.4g} is not the views' "
                   f"{tr.B_OVER_K:.4g}: k is compared across models)\n")
         rows, counts = [], {}
-        for number, (name, draw) in enumerate(_cases(), start=1):
+        for number, (name, draw) in enumerate(tr.issue_cases(), start=1):
             image, truth = draw(args.seed)
             if args.png:
                 _png(args.png, number, image)
@@ -157,7 +120,7 @@ def main(argv=None):
                             f"{t['R0_um']:.4g} | {t['k']:.3g} | {k} | {t['w']:.3g} | {w} | {R0} | "
                             f"{verdict} | {detail} |")
         total = sum(counts.values())
-        print(f"{len(_cases())} views, {total} spheres (seed {args.seed}): " +
+        print(f"{len(tr.issue_cases())} views, {total} spheres (seed {args.seed}): " +
               ", ".join(f"{counts[v]} {v}" for v in sorted(counts)) + "\n")
         print("| case | sphere | R0 [um] | k | k fitted | w | w fitted | R0 fitted [um] | verdict "
               "| detail |\n|---|---|---|---|---|---|---|---|---|---|")

@@ -33,8 +33,8 @@ Conventions
   fall-off is a half-cosine over ``rim_soft`` x that width, centred there).
 
 Functions: :func:`render` (any scene), :func:`one_sphere`, :func:`field`,
-:func:`signed_distance` (of points to a sphere's outline, for checks),
-:func:`profile_um` (a sphere's solved shape).
+:func:`issue_cases` (the views of the issue, named), :func:`signed_distance` (of points
+to a sphere's outline, for checks), :func:`profile_um` (a sphere's solved shape).
 """
 from __future__ import annotations
 
@@ -491,3 +491,45 @@ def field(n_spheres=4, *, R0_um=(6.0, 45.0), k=None, k_per_um=0.4, w=1.7, pixel_
     return _scene(spheres, pixel_size, margin, max(0.25 * radii.max(), 6.0), look,
                   dict(options, tilt_deg=tilt_deg, glass_grey=glass_grey, mirror=mirror,
                        psf_px=psf_px, snr=snr, noise=noise, light=light, bits=bits, seed=seed))
+
+
+def issue_cases():
+    """The issue's views, as ``[(name, draw)]`` with ``draw(seed) -> (image, truth)``: a
+    field of four spheres R0 6-45 um with a 1.6 um rim at 0.16 um a pixel; one sphere R0
+    20 um with a 1 um rim; a 2.5 um rim with and without a focal spot; rims of 0.5, 1, 2
+    and 3 um; half-contrast rims in noise; a small tilt with a halo; a brighter inside
+    with spot, halo, mirror image and uneven light; three materials; a sphere cut by the
+    left border; and the controls (lensing rims of 6 and 8 um, a dark silhouette)."""
+    one = one_sphere
+    return [
+        ("four spheres R0 6-45 um, 1.6 um rim, 0.16 um/px",
+         lambda s: field(4, R0_um=(6.0, 45.0), rim_um=1.6, pixel_size=0.16, seed=s)),
+        ("one sphere R0 20 um, 1 um rim", lambda s: one(1.0, R0_um=20.0, seed=s)),
+        ("2.5 um rim, no spot", lambda s: one(2.5, R0_um=20.0, pixel_size=0.2, seed=s)),
+        ("2.5 um rim, focal spot 1.5x the air",
+         lambda s: one(2.5, R0_um=20.0, pixel_size=0.2, spot=0.5, seed=s)),
+        ("rim 0.5 um", lambda s: one(0.5, R0_um=15.0, k=5.0, w=1.8, seed=s)),
+        ("rim 1 um", lambda s: one(1.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
+        ("rim 2 um", lambda s: one(2.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
+        ("rim 3 um", lambda s: one(3.0, R0_um=15.0, k=5.0, w=1.8, seed=s)),
+        ("half-contrast 1 um rim, SNR 20",
+         lambda s: one(1.0, R0_um=20.0, rim_contrast=0.25, snr=20, seed=s)),
+        ("half-contrast 1.6 um rims, three spheres, SNR 30, PSF 1.5 px",
+         lambda s: field(3, R0_um=(8.0, 30.0), rim_contrast=0.25, snr=30, psf_px=1.5, seed=s)),
+        ("tilt 1.5 deg, 1 um rim, halo +10 %",
+         lambda s: one(1.0, R0_um=20.0, tilt_deg=1.5, halo=0.1, seed=s)),
+        ("inside +10 %, 1.5 um rim, spot, halo, mirror, light 20 %, 16 bit",
+         lambda s: one(1.5, R0_um=25.0, pixel_size=0.25, inside=1.1, spot=0.4, halo=0.08,
+                       mirror=0.3, light=0.2, bits=16, noise="gaussian", seed=s)),
+        ("three materials, 1.2 um rims, 0.3 um/px",
+         lambda s: field(3, R0_um=[12.0, 30.0, 18.0], k=[3.0, 20.0, 8.0], w=[1.9, 1.5, 1.7],
+                         rim_um=1.2, pixel_size=0.3, seed=s)),
+        ("three spheres, the first cut by the left border",
+         lambda s: field(3, R0_um=[20.0, 15.0, 10.0], rim_um=1.0, pixel_size=0.2, shift_um=25.0,
+                         seed=s)),
+        ("control: lensing, 6 um rim around a bright inside",
+         lambda s: one(6.0, R0_um=25.0, pixel_size=0.25, kind="lensing", seed=s)),
+        ("control: lensing, 8 um rim", lambda s: one(8.0, R0_um=30.0, pixel_size=0.3,
+                                                     kind="lensing", seed=s)),
+        ("control: dark silhouette", lambda s: one(1.0, R0_um=20.0, kind="silhouette", seed=s)),
+    ]
