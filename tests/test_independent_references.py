@@ -243,7 +243,10 @@ def test_hanging_drops_limit_and_consistency():
     assert h_minus > cap["height"]                         # hanging: gravity stretches it
     # inside the limit: an equilibrium of the right volume and angle, on either branch
     drops = [sessile_drop(theta, f * limit, points=2001) for f in (0.4, 0.95, 0.999)]
-    for drop in drops:
+    for drop, f in zip(drops, (0.4, 0.95, 0.999)):
+        r0, b, h = drop["contact_radius"], drop["apex_radius"], drop["height"]
+        assert 2 * math.pi * r0 * math.sin(math.radians(theta)) == pytest.approx(
+            math.pi * r0 ** 2 * (2 / b + f * limit * h) - f * limit * V0, abs=1e-9)   # force balance
         assert drop["volume"] == pytest.approx(V0, abs=1e-8)
         assert profile_volume(drop["profile"]) == pytest.approx(V0, abs=1e-6)
         assert profile_angle(drop["profile"]) == pytest.approx(theta, abs=1e-5)
