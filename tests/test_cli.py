@@ -79,6 +79,7 @@ BAD = [
     ("sweep", ["--vary", "q"], "--vary"),
     ("sweep", ["--nu", "0.7"], "nu"),
     ("sweep", ["--b", "-1"], "--b"),
+    ("sweep", ["--vary", "b", "--k", "2", "--b", "0.5", "inf"], "--b inf"),   # was a traceback
     ("sweep", ["--k", "1", "--K", "100", "--R0", "1e-5", "--gamma", "0.02"], "--K"),
     ("sweep", ["--kmin", "abc"], "--kmin"),
     ("solve", [], "--k"),

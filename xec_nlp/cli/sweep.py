@@ -201,6 +201,10 @@ def plan(args) -> Plan:
             if name == "b":
                 if not (v >= 0):
                     raise ValueError(f"--b = {v:g} must be >= 0 (inf allowed: no foot)")
+                if math.isinf(v) and vary[0] == "b":
+                    raise ValueError("--b inf cannot be walked to by continuation in b: give "
+                                     "finite values with --vary b (b = inf, no foot, is a "
+                                     "sweep of its own: --b inf --vary k)")
             else:
                 finite(flag, v, low=0, low_open=name != "s_gf")
         if vals is not None and len(set(vals)) != len(vals):
