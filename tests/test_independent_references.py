@@ -258,6 +258,12 @@ def test_hanging_drops_limit_and_consistency():
     assert all(a < b for a, b in zip(heights, heights[1:]))
     with pytest.raises(ValueError, match="hanging_limit"):
         yl.sessile_drop(theta, 1.001 * limit)
+    # the first crossing alone ends before the family's fold
+    first = hanging_limit(theta, first_crossing=True)
+    assert 0.95 * limit < first < 0.4 * limit               # between the drops of branches 1 and 2
+    assert yl.sessile_drop(theta, 0.99 * first, first_crossing=True)["branch"] == 1
+    with pytest.raises(ValueError, match="first crossing"):
+        yl.sessile_drop(theta, 1.01 * first, first_crossing=True)
 
 
 # ----------------------------------------------------------------------------- goniometer

@@ -243,7 +243,7 @@ def _hanging_family(theta):
     return lb_end, v_end, float(res.x), -float(res.fun)
 
 
-def hanging_limit(theta_deg, volume=SPHERE_VOLUME) -> float:
+def hanging_limit(theta_deg, volume=SPHERE_VOLUME, first_crossing=False) -> float:
     """The most negative Bond number at which a drop of angle ``theta_deg`` and volume
     ``volume`` still hangs in equilibrium under the glass.
 
@@ -254,9 +254,13 @@ def hanging_limit(theta_deg, volume=SPHERE_VOLUME) -> float:
     folds (no equilibrium of it beyond); families with more undulations are not
     considered, and no stability analysis is made (for a drop at fixed volume the fold
     is also where the family's stability changes).
+
+    ``first_crossing=True``: the end of branch 1 alone (where phi's first maximum is
+    theta), the limit of drops whose contact line is the first crossing; it is not a
+    fold (the family goes on, on branch 2, with more volume).
     """
     theta = math.radians(theta_deg)
-    v_max = _hanging_family(theta)[3]
+    v_max = _hanging_family(theta)[1 if first_crossing else 3]
     return -(v_max / volume) ** (2.0 / 3.0)
 
 
@@ -292,7 +296,7 @@ def _root(f, lo, hi, ftol):
     raise RuntimeError("the fine root was not found near the coarse one")
 
 
-def _apex_radius(theta, bond, volume):
+def _apex_radius(theta, bond, volume, first_crossing=False):
     """``(b, branch)`` of the drop of the family continuous with the cap."""
     cap = spherical_cap(math.degrees(theta), volume)["apex_radius"]
     if bond >= 0:
@@ -318,6 +322,12 @@ def _apex_radius(theta, bond, volume):
     lc = 1.0 / math.sqrt(-bond)
     target = volume / lc ** 3
     lb_end, v_end, lb_peak, v_peak = _hanging_family(theta)
+    if first_crossing and target > v_end:
+        raise ValueError(
+            f"no hanging drop of angle {math.degrees(theta):g} deg and volume {volume:g} at "
+            f"Bo = {bond:g} whose contact line is the first crossing of phi = theta: that "
+            f"branch ends at Bo = {-(v_end / volume) ** (2.0 / 3.0):.6g} (hanging_limit("
+            f"first_crossing=True)); the family goes on with the second crossing")
     if target > v_peak:
         raise ValueError(
             f"no hanging drop of angle {math.degrees(theta):g} deg and volume {volume:g} at "
@@ -342,7 +352,7 @@ def _apex_radius(theta, bond, volume):
     return math.exp(_root(g2, lb_peak, lb_end, 1e-12 * target)) * lc, 2
 
 
-def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400) -> dict:
+def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400, first_crossing=False) -> dict:
     """A drop of contact angle ``theta_deg`` (inside the liquid) and volume ``volume``
     [R0^3] on a flat glass at Bond number ``bond`` (> 0 sessile, < 0 hanging).
 
@@ -372,7 +382,8 @@ def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400) -> dict:
         where phi falls back through theta after that maximum (hanging drops nearer
         their limit, wider at their bulge than at their contact disc; see
         :func:`hanging_limit`).  Along the family continuous with the cap the volume
-        grows monotonically, so the drop returned is unique.
+        grows monotonically, so the drop returned is unique.  ``first_crossing=True``
+        keeps to branch 1 (a ValueError beyond its end).
 
     Raises ValueError when no equilibrium exists (a hanging drop beyond
     :func:`hanging_limit`, or theta outside (0, 180)).
@@ -383,7 +394,7 @@ def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400) -> dict:
         raise ValueError(f"volume = {volume} must be positive")
     bond = float(bond)
     theta = math.radians(theta_deg)
-    b, branch = _apex_radius(theta, bond, volume)
+    b, branch = _apex_radius(theta, bond, volume, first_crossing)
     s_end = _crossing(b, bond, theta, branch)[0]
     s0 = _start(b, bond)
     s = np.linspace(s_end, 0.0, points)
