@@ -120,7 +120,8 @@ def test_small_bond_matches_the_first_order_perturbation(theta):
     d = {}
     for e in (eps, eps / 2):
         drop = sessile_drop(theta, e)
-        d[e] = ((drop["height"] - cap["height"]) / e, (drop["contact_radius"] - cap["contact_radius"]) / e)
+        d[e] = ((drop["height"] - cap["height"]) / e,
+                (drop["contact_radius"] - cap["contact_radius"]) / e)
     dh = 2 * d[eps / 2][0] - d[eps][0]
     dr = 2 * d[eps / 2][1] - d[eps][1]
     assert dh == pytest.approx(h1, rel=1e-5)
@@ -148,7 +149,8 @@ def test_large_bond_tends_to_the_puddle():
             plain.append(drop["height"] / h2d - 1)
             corrected.append(drop["height"] / (h2d * (1 + (1 - math.cos(half) ** 3)
                                                      / (3 * edge * math.sin(half) ** 2))) - 1)
-            assert abs(plain[-1] * edge - (1 - math.cos(half) ** 3) / (3 * math.sin(half) ** 2)) < 0.05
+            first = (1 - math.cos(half) ** 3) / (3 * math.sin(half) ** 2)
+            assert abs(plain[-1] * edge - first) < 0.05
         assert all(a > b > 0 for a, b in zip(plain, plain[1:])), plain
         assert abs(corrected[-1]) < 2e-3 and abs(corrected[-1]) < 0.05 * plain[-1], corrected
 
@@ -245,8 +247,9 @@ def test_hanging_drops_limit_and_consistency():
     drops = [sessile_drop(theta, f * limit, points=2001) for f in (0.4, 0.95, 0.999)]
     for drop, f in zip(drops, (0.4, 0.95, 0.999)):
         r0, b, h = drop["contact_radius"], drop["apex_radius"], drop["height"]
+        # the force balance
         assert 2 * math.pi * r0 * math.sin(math.radians(theta)) == pytest.approx(
-            math.pi * r0 ** 2 * (2 / b + f * limit * h) - f * limit * V0, abs=1e-9)   # force balance
+            math.pi * r0 ** 2 * (2 / b + f * limit * h) - f * limit * V0, abs=1e-9)
         assert drop["volume"] == pytest.approx(V0, abs=1e-8)
         assert profile_volume(drop["profile"]) == pytest.approx(V0, abs=1e-6)
         assert profile_angle(drop["profile"]) == pytest.approx(theta, abs=1e-5)
@@ -339,7 +342,8 @@ def test_slab_and_stage_lines_where_the_truth_says(tilt):
     for col in range(int(stage_end[0]) + 3, int(corner[0]) - 3):
         xs = crossings(img[:, col], 0.5 * (g["air"] + g["stage"]))
         assert xs[0] == pytest.approx(line_row(truth["stage_top"], col), abs=0.3)
-    slope = (truth["slab_top"][1][1] - truth["slab_top"][0][1]) / (truth["slab_top"][1][0] - truth["slab_top"][0][0])
+    (c0, r0), (c1, r1) = truth["slab_top"]
+    slope = (r1 - r0) / (c1 - c0)
     assert slope == pytest.approx(-math.tan(math.radians(tilt)), abs=1e-12)
 
 
@@ -351,7 +355,8 @@ def test_render_is_deterministic_with_a_seed():
     c, _ = render(seed=4, **kw)
     assert a.dtype == np.uint8 and np.array_equal(a, b) and not np.array_equal(a, c)
     assert len(ta["drops"]) == 2
-    d16, _ = render(seed=3, bits=16, noise="gaussian", **{k: v for k, v in kw.items() if k != "noise"})
+    kw["noise"] = "gaussian"
+    d16, _ = render(seed=3, bits=16, **kw)
     assert d16.dtype == np.uint16 and d16.max() > 255
 
 
@@ -367,7 +372,8 @@ def test_needle_spot_reflection_and_border():
     mid = 0.5 * (g["air"] + g["needle"])
     assert touching[: apex_row + 5, col].max() < mid          # needle into the drop: no air
     assert above[: apex_row + 5, col].max() > mid             # an air gap under the needle
-    assert t["needle"]["touching"] and t["needle"]["left"][1] == pytest.approx(apex_row + 2, abs=1.0)
+    assert t["needle"]["touching"]
+    assert t["needle"]["left"][1] == pytest.approx(apex_row + 2, abs=1.0)
     centre_row = int(round(drop["apex"][1] + drop["height_px"] / 2))
     assert touching[centre_row, col] > plain[centre_row, col] + 0.2   # the bright spot
     below = int(round(t["baseline_row"] + 10))

@@ -97,7 +97,8 @@ def drop_outline(profile, centre_col, baseline_row, r0_px, mirror=False):
     rho, z = profile[:, 0] * r0_px, profile[:, 1] * r0_px
     sign = 1.0 if mirror else -1.0
     right = np.column_stack([centre_col + rho, baseline_row + sign * z])   # contact -> apex
-    left = np.column_stack([centre_col - rho[::-1], baseline_row + sign * z[::-1]])  # apex -> contact
+    # apex -> contact
+    left = np.column_stack([centre_col - rho[::-1], baseline_row + sign * z[::-1]])
     return np.vstack([right, left[1:]])
 
 
@@ -279,8 +280,8 @@ def render(drops=({"theta": 60.0, "bond": 0.3},), *, shape=(480, 640), R0_px=100
         else:
             paint(body, drop_grey)
         r0 = ref["contact_radius"] * scale
-        pts = turn(np.array([[col - r0, base], [col + r0, base], [col, base - ref["height"] * scale],
-                             [col, base]]))
+        pts = turn(np.array([[col - r0, base], [col + r0, base],
+                             [col, base - ref["height"] * scale], [col, base]]))
         truth_drops.append({
             "contact_left": tuple(pts[0]), "contact_right": tuple(pts[1]), "apex": tuple(pts[2]),
             "centre": tuple(pts[3]), "baseline": (tuple(pts[0]), tuple(pts[1])),

@@ -27,12 +27,19 @@ for both,
 (states of the same ODE).  The apex (``x -> 0``, where ``sin(phi)/x`` is 0/0) is started
 by its series ``phi = s/b + Bo s^3 / (8 b)``, ``x = s - s^3/(6 b^2)``, ``z = s^2/(2 b)``
 at ``s0 = 1e-4 min(b, 1/sqrt|Bo|)`` (the next terms are ``O(s0^5)``, below 1e-16).
-``b`` is found by :func:`scipy.optimize.brentq` on ``log b`` so that ``V`` is the
-drop's volume.
+``b`` is found so that ``V`` is the drop's volume: :func:`scipy.optimize.brentq` on
+``log b`` with a coarse integration (``COARSE``), then secant steps with the fine one
+(``RTOL``, ``ATOL``) to ``|V - volume| <= 1e-12 volume`` (or 100 times that).
 
+Hanging drops
+-------------
 Where ``phi`` passes ``theta`` more than once (hanging drops near their limit), the
-*first* crossing is the contact line: the branch continuous with the spherical cap as
-``Bo -> 0-``.
+drop returned is the one of the family continuous with the spherical cap as
+``Bo -> 0-``: its contact line is the *first* crossing (``branch`` 1) up to where phi's
+first maximum is theta, then the crossing where phi falls back through theta
+(``branch`` 2, the drop bulging wider than its contact disc), up to the family's fold in
+volume (:func:`hanging_limit`).  ``first_crossing=True`` keeps to the first crossing.
+The family is computed in capillary units (``Bo = -1``), once per angle (cached).
 """
 
 from __future__ import annotations
@@ -238,9 +245,11 @@ def _hanging_family(theta):
     lo, hi = fine[max(j - 1, 0)], (fine[j + 1] if j + 1 < len(fine) else lb_end)
     res = minimize_scalar(lambda lb: -v2(lb), bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-12})
-    if -res.fun < max(vals[j], v_end):
-        return lb_end, v_end, float(fine[j]), float(vals[j])
-    return lb_end, v_end, float(res.x), -float(res.fun)
+    lb_peak, v_peak = ((float(res.x), -float(res.fun)) if -res.fun >= vals[j]
+                       else (float(fine[j]), float(vals[j])))
+    if v_peak <= v_end:           # the peak is the joint, to the accuracy reached
+        return lb_end, v_end, lb_end, v_end
+    return lb_end, v_end, lb_peak, v_peak
 
 
 def hanging_limit(theta_deg, volume=SPHERE_VOLUME, first_crossing=False) -> float:
