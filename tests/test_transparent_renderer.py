@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from tests.independent import transparent as tr
+from independent import transparent as tr
 
 CLEAN = dict(psf_px=0.0, snr=None, bits=None, light=0.0)
 
