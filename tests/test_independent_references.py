@@ -183,6 +183,31 @@ def test_profile_volume_angle_and_force_balance(theta, bond):
     assert moment == pytest.approx(drop["z_moment"], abs=1e-7)
 
 
+@pytest.mark.parametrize("theta, bond", [(45.0, 2.0), (135.0, 0.5)])
+def test_a_second_integration_in_phi_agrees(theta, bond):
+    """The same physics integrated another way: phi as the variable (monotone on a
+    sessile drop), LSODA via odeint, from the apex's series to phi = theta exactly (no
+    event), with the b found: height, contact radius and volume agree."""
+    from scipy.integrate import odeint
+    drop = sessile_drop(theta, bond)
+    b = drop["apex_radius"]
+
+    def rhs(y, phi):
+        x, z = y[0], y[1]
+        kappa = 2.0 / b + bond * z - math.sin(phi) / x
+        ds = 1.0 / kappa
+        return [math.cos(phi) * ds, math.sin(phi) * ds, math.pi * x * x * math.sin(phi) * ds]
+
+    phi0 = 1e-5
+    s0 = b * phi0                              # to leading order; the next term is O(phi0^3)
+    y0 = [b * math.sin(phi0), b * (1 - math.cos(phi0)), math.pi * s0 ** 4 / (4 * b)]
+    x, z, v = odeint(rhs, y0, [phi0, math.radians(theta)], rtol=1e-12, atol=1e-14,
+                     mxstep=100000)[-1]
+    assert z == pytest.approx(drop["height"], abs=1e-8)
+    assert x == pytest.approx(drop["contact_radius"], abs=1e-8)
+    assert v == pytest.approx(V0, abs=1e-8)
+
+
 def test_theta_above_90_profile_is_not_monotone_in_rho():
     p = sessile_drop(150.0, 0.3)["profile"]
     assert p[:, 0].max() > p[0, 0] + 0.1                   # the belly overhangs the contact line
@@ -349,8 +374,10 @@ def test_slab_and_stage_lines_where_the_truth_says(tilt):
 
 def test_render_is_deterministic_with_a_seed():
     kw = dict(drops=[{"theta": 45.0, "bond": 0.5}, {"theta": 100.0, "bond": 0.5, "R0_px": 60}],
-              R0_px=70.0, tilt_deg=0.7, reflection=0.3, spot=0.4, noise="poisson")
+              R0_px=70.0, tilt_deg=0.7, reflection=0.3, spot=0.4, noise="poisson",
+              slab_span=(60.0, 600.0), stage_span=(90.0, 630.0))
     a, ta = render(seed=3, **kw)
+    assert len(ta["slab_corners"]) == 2                   # the slab ends inside the frame
     b, _ = render(seed=3, **kw)
     c, _ = render(seed=4, **kw)
     assert a.dtype == np.uint8 and np.array_equal(a, b) and not np.array_equal(a, c)
