@@ -319,6 +319,17 @@ def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path)
     assert row["pixel_size_from"] == "given" and abs(float(row["R0"]) / 20.0 - 1) < 0.01
 
 
+def test_fit_image_on_a_field_says_how_many_objects_and_names_fit_field(library, model):
+    """A view of four spheres given to fit_image (one sphere) is refused with the count and
+    the call to use; fit_field fits its whole spheres."""
+    spheres = layout((10, 25, 15, 12), (0.6, 1.0, 0.8), None)
+    img, _ = syn.render_field(spheres, 0.4, (300, 1300), rng=5, glass_row=0.8)
+    with pytest.raises(ValueError, match=r"holds 4 objects on the glass \(4 whole\).*fit_field"):
+        xec_nlp.fit_image(img, 0.4, library, model=model)
+    view = xec_nlp.fit_field(img, 0.4, library, model=model)
+    assert sum(s.fit is not None for s in view.spheres) == 4
+
+
 def test_the_contact_sheet_after_resume_shows_every_fit_of_fits_csv(library, tmp_path,
                                                                        monkeypatch):
     """A run resumed with one more file draws the first run's sphere too (its tile was

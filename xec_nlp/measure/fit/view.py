@@ -19,6 +19,8 @@ from ..edge.contact import side_angle
 from ..edge.edge_map import EdgeMap, edges_from_image, positive_length
 from ..edge.glass import glass_moved
 from ..edge.levelled import near_contacts, subset
+from ..read.field import read_field
+from ..read.segment import load_image
 from .objective import residuals
 from .profile import fit_profile
 
@@ -122,7 +124,24 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     Returns the fit with its ``edge_map`` attached; raises ValueError when the
     image shows no glass line or no object."""
     check_pixel_size(pixel_size, length_unit)
-    emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=z_down)
+    img = load_image(image)
+    try:                     # read as a field first: a view of several spheres is refused
+        fld = read_field(img, inverted=inverted)
+    except ValueError:
+        fld = None
+    several = "" if fld is None or len(fld.objects) < 2 else (
+        f"this view holds {len(fld.objects)} objects on the glass "
+        f"({sum(obj.refusal is None for obj in fld.objects)} whole): fit_image fits a view of "
+        "one sphere; fit every sphere of a field with fit_field (xec_nlp.fit_field)")
+    if several and sum(obj.refusal is None for obj in fld.objects) > 1:
+        raise ValueError(several)
+    known = fld.first_phases if fld is not None else None
+    try:
+        emap = edges_from_image(img, pixel_size, inverted=inverted, z_down=z_down, _phases=known)
+    except ValueError as err:
+        if several:
+            raise ValueError(f"{several} [{err}]") from None
+        raise
     return fit_edge_map(emap, library, gamma=gamma, length_unit=length_unit, model=model,
                         contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
 
