@@ -155,6 +155,16 @@ def test_large_bond_tends_to_the_puddle():
         assert abs(corrected[-1]) < 2e-3 and abs(corrected[-1]) < 0.05 * plain[-1], corrected
 
 
+def test_an_extreme_puddle_holds_its_volume():
+    """theta = 5 deg at Bo = 20: the apex radius is ~1e16 (the flat top's z and phi that
+    small), yet the volume is held and the height is near the 2-D puddle's."""
+    drop = sessile_drop(5.0, 20.0)
+    assert drop["apex_radius"] > 1e12
+    assert drop["volume"] == pytest.approx(V0, abs=1e-9)
+    assert drop["height"] * math.sqrt(20.0) / (2 * math.sin(math.radians(2.5))) == pytest.approx(
+        1.0, abs=0.03)
+
+
 # ----------------------------------------------------------------------------- consistency
 
 @pytest.mark.parametrize("theta, bond", [(30.0, 3.0), (120.0, 1.0), (150.0, 0.05), (90.0, -0.5)])

@@ -110,10 +110,17 @@ def _curvature_rate(s, y, b, bond):      # dphi/ds
     return 2.0 / b + bond * y[1] - math.sin(y[2]) / y[0]
 
 
+def _atol(b, atol):
+    """Absolute tolerances of the states: those of z and phi scaled with 1/b, which is
+    how small they are over a puddle's flat top (b grows like exp(sqrt(Bo) rho0))."""
+    m = min(1.0, 1.0 / b)
+    return atol * np.array([1.0, m, m, 1.0, 1.0, 1.0])
+
+
 def _run(b, bond, y0, span, events, dense=False, tol=None):
     rtol, atol = (RTOL, ATOL) if tol is None else tol
-    return solve_ivp(_rhs, span, y0, method=METHOD, rtol=rtol, atol=atol, args=(b, bond),
-                     events=events, dense_output=dense)
+    return solve_ivp(_rhs, span, y0, method=METHOD, rtol=rtol, atol=_atol(b, atol),
+                     args=(b, bond), events=events, dense_output=dense)
 
 
 def _root_on(sol, lo, hi, theta):
@@ -410,7 +417,7 @@ def sessile_drop(theta_deg, bond, volume=SPHERE_VOLUME, points=400, first_crossi
     far = s >= s0
     # one integration from the apex to the contact line, the profile's points on the way
     sol = solve_ivp(_rhs, (s0, s_end), _series(s0, b, bond), method=METHOD, rtol=RTOL,
-                    atol=ATOL, args=(b, bond), t_eval=s[far][::-1])
+                    atol=_atol(b, ATOL), args=(b, bond), t_eval=s[far][::-1])
     y_end = sol.y[:, -1]
     height = float(y_end[1])
     states = np.empty((points, 2))
