@@ -76,6 +76,12 @@ def fill_polygon(vertices, shape, supersample=4):
     return out
 
 
+def _line(p, q):
+    """``(a, c)`` of the line ``row = a col + c`` through the points ``p``, ``q``."""
+    a = (q[1] - p[1]) / (q[0] - p[0])
+    return float(a), float(p[1] - a * p[0])
+
+
 def _rectangle(left, right, top, bottom):
     return np.array([[left, top], [right, top], [right, bottom], [left, bottom]], dtype=float)
 
@@ -187,6 +193,7 @@ def render(drops=({"theta": 60.0, "bond": 0.3},), *, shape=(480, 640), R0_px=100
     truth : dict
         ``"drops"``: per drop ``contact_left``, ``contact_right`` (column, row), ``apex``,
         ``baseline`` (the line of the slab's top under the drop: its two contact points),
+        ``baseline_line`` (``(a, c)``: that line is ``row = a col + c``; ``a = -tan(tilt)``),
         ``centre`` (the axis's foot on the baseline), ``theta_deg``, ``bond``, ``R0_px``,
         ``height_px``, ``contact_radius_px``, ``profile`` (the reference's (rho, z) in R0);
         ``"slab_top"``, ``"stage_top"``: each line's two ends (where it ends inside the frame,
@@ -285,6 +292,7 @@ def render(drops=({"theta": 60.0, "bond": 0.3},), *, shape=(480, 640), R0_px=100
         truth_drops.append({
             "contact_left": tuple(pts[0]), "contact_right": tuple(pts[1]), "apex": tuple(pts[2]),
             "centre": tuple(pts[3]), "baseline": (tuple(pts[0]), tuple(pts[1])),
+            "baseline_line": _line(pts[0], pts[1]),
             "theta_deg": ref["theta_deg"], "bond": ref["bond"], "R0_px": scale,
             "R0_mm": scale * pixel_mm, "height_px": ref["height"] * scale,
             "contact_radius_px": r0, "profile": ref["profile"], "col_scene": col,
