@@ -34,16 +34,19 @@ def _fit_parser():
         description="Fit the XEC model (k, w, R0) to side views of adhered spheres: CSV files of "
                     "edge points (columns x, z) or images (PNG, TIFF, BMP, JPEG; every sphere "
                     "on the glass of a field of view; a multi-page TIFF is a stack of frames, "
-                    "each warm-started from the last). Writes fits.csv (one row per sphere and "
+                    "each warm-started from the last), microscope files (ND2, CZI, LIF, "
+                    "OME-Zarr, ...; the [microscope] extra) and videos (AVI, MP4, MOV; the "
+                    "[video] extra), both stacks too. Writes fits.csv (one row per sphere and "
                     "frame, as each finishes), an overlay PNG per file, a time series per stack "
                     "and contact_sheet.png; with --population and --K, the material's surface "
                     "tension gamma and work of adhesion W.")
-    p.add_argument("files", nargs="+", help="CSV edge files or images")
+    p.add_argument("files", nargs="+", help="CSV edge files, images, microscope files or videos")
     p.add_argument("--unit", default="um", choices=tuple(UNITS),
                    help="length unit of CSV coordinates and of --pixel-size (default um)")
     p.add_argument("--pixel-size", type=float,
                    help="pixel size of the images, in --unit (1 nm .. 1 mm); default: read from "
-                        "a TIFF's ImageJ or OME metadata (needed for other images)")
+                        "a TIFF's ImageJ or OME metadata or a microscope file's (needed for "
+                        "other images and videos)")
     p.add_argument("--contact-mask-px", type=float, default=None, metavar="PX",
                    help="images: leave out the edge within PX pixels of each contact, at most 5 %% "
                         "of R0 (default 2, 8 on a glass lighter than the sphere; 0 keeps all)")
@@ -61,7 +64,44 @@ def _fit_parser():
                         "of --workers processes); needs the [dask] extra")
     p.add_argument("--resume", action="store_true", help="skip files already in fits.csv")
     p.add_argument("--out", default="fit_out", help="output folder")
+    _recording_options(p)
     return p
+
+
+def _recording_options(p):
+    """The options of microscope files, stacks and videos: which scene, channel, plane, frames."""
+    g = p.add_argument_group("microscope files, stacks and videos")
+    g.add_argument("--scene", metavar="NAME|INDEX",
+                   help="scene (position) of a microscope file to fit (default: the first)")
+    g.add_argument("--channel", metavar="NAME|INDEX",
+                   help="channel of a microscope file to fit (needed when it has several)")
+    g.add_argument("--z", type=int, metavar="INDEX",
+                   help="Z plane of a microscope file with both Z planes and time points")
+    g.add_argument("--frames", metavar="START:STOP:STEP",
+                   help="frames of each stack or video to fit, numbered from 0 (0:100:5 every "
+                        "5th of the first 100; ::10 every 10th; default all)")
+
+
+def _check_recordings(parser, args, images):
+    """Exit 2 for a missing extra or a malformed --frames; the frames as a slice."""
+    from ..measure.batch import frame_slice
+    from ..measure.read.files import is_microscope, is_tiff, is_video
+    for extra, module, kind, test in (("microscope", "bioio", "microscope files", is_microscope),
+                                      ("video", "imageio_ffmpeg", "videos", is_video)):
+        first = next((f for f in images if test(f)), None)
+        if first is not None and importlib.util.find_spec(module) is None:
+            parser.error(f"reading {kind} ({first}) needs the {extra} extra: "
+                         f"pip install 'xec_nlp[{extra}]'")
+    untagged = [f for f in images if not (is_tiff(f) or is_microscope(f))]
+    if args.pixel_size is None and untagged:
+        parser.error(f"--pixel-size (in --unit) is needed for {untagged[0]} (only TIFF and "
+                     "microscope files can state their pixel size)")
+    if args.z is not None and args.z < 0:
+        parser.error(f"--z = {args.z} must be >= 0")
+    try:
+        return frame_slice(args.frames) if args.frames is not None else None
+    except ValueError as err:
+        parser.error(f"--{err}")
 
 
 def _library(parser, path):
@@ -96,11 +136,11 @@ def overlay_names(files) -> dict:
     of one stem in different folders (two ``e.csv``) the stem and a hash of the path."""
     from ..measure.batch import canonical
     stems = {}
-    for f in files:
-        stems.setdefault(os.path.splitext(os.path.basename(f))[0], set()).add(canonical(f))
+    for f in files:        # (a folder's name: an OME-Zarr given as x.zarr/)
+        stems.setdefault(os.path.splitext(os.path.basename(f.rstrip("/\\")))[0], set()).add(canonical(f))
     names = {}
     for f in files:
-        stem = os.path.splitext(os.path.basename(f))[0]
+        stem = os.path.splitext(os.path.basename(f.rstrip("/\\")))[0]
         tag = "" if len(stems[stem]) == 1 else "-" + hashlib.sha1(canonical(f).encode()).hexdigest()[:8]
         names[f] = f"{stem}{tag}_fit.png"
     return names
@@ -118,16 +158,14 @@ def main(argv=None) -> int:
         parser.error("fitting needs the image extra: pip install 'xec_nlp[image]'")
     if any(is_image(f) for f in args.files) and not segment.available():
         parser.error("fitting images needs the image extra: pip install 'xec_nlp[image]'")
+    from ..measure.read.files import is_microscope
     for path in args.files:
-        if not os.path.isfile(path):
+        if not (os.path.isfile(path) or (os.path.isdir(path) and is_microscope(path))):
             parser.error(f"file {path} does not exist" if not os.path.exists(path)
                          else f"{path} is not a file")
     files = unique_paths(args.files)
     images = [f for f in files if is_image(f)]
-    untagged = [f for f in images if not f.lower().endswith((".tif", ".tiff"))]
-    if args.pixel_size is None and untagged:
-        parser.error(f"--pixel-size (in --unit) is needed for {untagged[0]} (only TIFF files "
-                     "can state their pixel size)")
+    frames = _check_recordings(parser, args, images)
     if args.pixel_size is not None and not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error(f"--pixel-size = {args.pixel_size} must be > 0 (in --unit)")
     if images and args.pixel_size is not None:
@@ -156,6 +194,8 @@ def main(argv=None) -> int:
                "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
     if args.contact_mask_px is not None:
         options["contact_mask_px"] = args.contact_mask_px
+    selection = {"scene": args.scene, "channel": args.channel, "z": args.z}
+    options.update(selection, frames=frames)
     overlays = overlay_names(files)
 
     tiles = {}
@@ -167,7 +207,7 @@ def main(argv=None) -> int:
                       f"{row['message']} |")
         for fit in res.fits:
             print(_table_line(res.path, fit))
-        _draw(res, out, overlays, tiles)
+        _draw(res, out, overlays, tiles, selection)
 
     with FolderLock(out, PROG), interruptible(PROG) as stop:
         print(f"| file | frame | sphere | k | w | R0 [{args.unit}] | misfit | note |")
@@ -226,9 +266,9 @@ def _pyplot():
 SHEET_TILES = 48
 
 
-def _draw(res, out, overlays, tiles):
+def _draw(res, out, overlays, tiles, selection=None):
     """The overlay of a file (its last frame's field), a stack's time series and the
-    contact-sheet tiles of its spheres."""
+    contact-sheet tiles of its spheres (``selection``: the scene, channel and z fitted)."""
     plt = _pyplot()
     from .. import plotting
     if not res.fits and not res.fields:
@@ -236,7 +276,7 @@ def _draw(res, out, overlays, tiles):
     name = os.path.join(out, overlays[res.path])
     if res.fields:
         from ..measure.read.files import open_recording
-        rec = open_recording(res.path)
+        rec = open_recording(res.path, **(selection or {}))
         frame, ff = res.fields[-1]
         image = rec.frame(frame if frame != "" else 0)
         ax = plotting.plot_field(ff, image=image)
@@ -251,6 +291,7 @@ def _draw(res, out, overlays, tiles):
             _keep_tile(out, _tile_key(res.path, fit.frame, fit.sphere), tile)
         if rec.frames > 1 and res.fits:
             _save(plotting.plot_time_series(res.fits), name.replace("_fit.png", "_series.png"))
+        rec.close()
         return
     fit = res.fits[0]
     fig, ax = plt.subplots(figsize=(6, 3.5))

@@ -1,10 +1,11 @@
 """Many spheres: fit a list of files on any executor, their rows written as they finish.
 
 Room: *measurement* (batch).  Each file is an image (PNG, TIFF, BMP, JPEG; a
-multi-page TIFF is a stack of frames) or a CSV of edge points (columns ``x, z``).
-An image is a field of view: one row per object in it
-(:func:`~xec_nlp.measure.fit.field.fit_field`), per frame for a stack, each frame
-warm-started from the last.  Files are fitted on any ``concurrent.futures.Executor``
+multi-page TIFF is a stack of frames), a microscope's file (ND2, CZI, LIF, OME-Zarr, ...:
+one scene and channel of it), a video (AVI, MP4, MOV: a stack) or a CSV of edge points
+(columns ``x, z``).  An image is a field of view: one row per object in it
+(:func:`~xec_nlp.measure.fit.field.fit_field`), per frame for a stack (every frame, or
+those of a ``frames`` slice), each frame warm-started from the last fitted.  Files are fitted on any ``concurrent.futures.Executor``
 (a process pool, a Dask ``distributed`` client's ``client.get_executor()``, or none:
 in this process, where a stack's rows are written frame by frame), and the rows are
 appended to a :class:`~xec_nlp.records.Table` as soon as they arrive, so an interruption
@@ -59,7 +60,28 @@ class FileResult:
 
 
 def is_image(path) -> bool:
-    return str(path).lower().endswith(IMAGE_SUFFIXES)
+    """An image, a microscope's file or a video (anything but a CSV of edge points)."""
+    from .read.files import is_microscope, is_video
+    return str(path).lower().endswith(IMAGE_SUFFIXES) or is_microscope(path) or is_video(path)
+
+
+def frame_slice(text) -> slice:
+    """The frames ``start:stop:step`` (Python's slice of the frame numbers, from 0; ``5``
+    is frame 5 alone) as a slice; a ValueError says what is wrong."""
+    parts = str(text).strip().split(":")
+    try:
+        if len(parts) == 1:
+            index = int(parts[0])
+            return slice(index, index + 1 if index != -1 else None)
+        if len(parts) > 3:
+            raise ValueError
+        values = [int(p) if p.strip() else None for p in parts]
+    except ValueError:
+        raise ValueError(f"frames {text!r}: give start:stop:step (integers, any of them "
+                         "left out: 0:100:5, ::10, 20:)") from None
+    if len(values) == 3 and values[2] is not None and values[2] < 1:
+        raise ValueError(f"frames {text!r}: the step must be >= 1")
+    return slice(*values)
 
 
 def canonical(path) -> str:
@@ -96,18 +118,32 @@ def _pixel_size(recording, pixel_size, length_unit):
         return float(pixel_size), "given"
     if recording.pixel_size_m:
         return recording.pixel_size_m / length_unit, recording.source
-    raise ValueError(f"{recording.path} states no pixel size (no ImageJ or OME-TIFF metadata): "
-                     "give pixel_size (xec-fit --pixel-size)")
+    raise ValueError(f"{recording.path} states no pixel size (no ImageJ, OME or microscope "
+                     "metadata; videos state none): give pixel_size (xec-fit --pixel-size)")
 
 
-def _fit_recording(path, library, pixel_size, length_unit, options, done_frames, on_rows):
-    from .fit.field import fit_field
+def _fit_recording(path, library, pixel_size, length_unit, options, done_frames, on_rows,
+                   selection, frames):
     from .read.files import open_recording
-    rec = open_recording(path)
+    rec = open_recording(path, **selection)
+    try:
+        return _fit_frames(rec, path, library, pixel_size, length_unit, options, done_frames,
+                           on_rows, frames)
+    finally:
+        rec.close()
+
+
+def _fit_frames(rec, path, library, pixel_size, length_unit, options, done_frames, on_rows,
+                frames):
+    from .fit.field import fit_field
     px, source = _pixel_size(rec, pixel_size, length_unit)
+    todo = range(rec.frames) if frames is None else range(rec.frames)[frames]
+    if not todo:
+        text = ":".join("" if v is None else str(v) for v in (frames.start, frames.stop, frames.step))
+        raise ValueError(f"frames {text} select none of the {rec.frames} frame(s) of {path}")
     out = FileResult(path, [])
     previous = None
-    for i in range(rec.frames):
+    for i in todo:
         if i in done_frames:
             previous = None
             continue
@@ -142,13 +178,17 @@ def _fit_recording(path, library, pixel_size, length_unit, options, done_frames,
 
 
 def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_down=None,
-             contact_mask_px=None, done_frames=(), on_rows=None) -> FileResult:
+             contact_mask_px=None, done_frames=(), on_rows=None, scene=None, channel=None,
+             z=None, frames=None) -> FileResult:
     """Fit one file: an image (every object of every frame; ``pixel_size`` in units of
-    ``length_unit`` metres, default: the file's ImageJ or OME-TIFF metadata) or a CSV of
-    edge points in that unit.  ``contact_mask_px``: see
+    ``length_unit`` metres, default: the file's ImageJ, OME or microscope metadata) or a
+    CSV of edge points in that unit.  ``contact_mask_px``: see
     :func:`~xec_nlp.measure.fit.view.fit_image` (None for its default); ``done_frames``:
-    frames of a stack to skip; ``on_rows``: called with each frame's rows as they come.
-    Bad input becomes an error row, never an exception."""
+    frames of a stack to skip; ``on_rows``: called with each frame's rows as they come;
+    ``scene``, ``channel``, ``z``: of a microscope file (see
+    :func:`~xec_nlp.measure.read.files.open_recording`); ``frames``: the frames of a stack
+    to fit (a slice, or text ``start:stop:step``; default all).  Bad input becomes an
+    error row, never an exception."""
     from .fit.profile import fit_profile
     path = str(path)
     options = {"gamma": gamma}
@@ -156,8 +196,10 @@ def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_
         options["contact_mask_px"] = contact_mask_px
     try:
         if is_image(path):
+            frames = frame_slice(frames) if isinstance(frames, (str, int)) else frames
             return _fit_recording(path, library, pixel_size, length_unit, options,
-                                  set(done_frames), on_rows)
+                                  set(done_frames), on_rows,
+                                  {"scene": scene, "channel": channel, "z": z}, frames)
         x, z = read_edge_csv(path)
         fit = fit_profile(x, z, library, gamma=gamma, length_unit=length_unit, z_down=z_down)
     except Interrupted:
@@ -240,8 +282,8 @@ def fit_files(paths, library, csv_path, *, executor: concurrent.futures.Executor
         Checked after each file (and each frame, here): when it returns True, the fits not
         yet started are cancelled and :class:`~xec_nlp.records.Interrupted` is raised.
     **options
-        ``pixel_size``, ``length_unit``, ``gamma``, ``z_down``, ``contact_mask_px`` of
-        :func:`fit_file`.
+        ``pixel_size``, ``length_unit``, ``gamma``, ``z_down``, ``contact_mask_px``,
+        ``scene``, ``channel``, ``z``, ``frames`` of :func:`fit_file`.
 
     Returns
     -------
