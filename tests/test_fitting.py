@@ -177,7 +177,8 @@ def test_a_misfit_crawling_near_its_start_is_unmoved_and_a_good_fit_there_is_a_f
     assert abs(np.log(again.k / good.k)) < 0.01 and abs(again.w - good.w) < 1e-3
 
     def crawl(obj, theta, max_iter, free=None):
-        moved = theta + np.array([1e-3, 1e-4, 0, 0, 0, 0])
+        moved = theta.copy()
+        moved[:2] += [1e-3, 1e-4]             # log k and w crawl, the rest stays
         r, sol, *_ = obj(moved)
         return moved, r, sol, None, 20
 

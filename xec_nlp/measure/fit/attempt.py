@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .objective import W_RANGE, Objective, levenberg_marquardt, residuals
+from .objective import W_RANGE, Objective, levenberg_marquardt, residuals, solve_at
 
 #: more than this share of points dropped as outliers is said, and other starts are tried
 DROP_LIMIT = 0.03
@@ -42,12 +42,15 @@ class Attempt:
     objective: Objective | None      # of the last minimisation (its solves, its last Jacobian)
 
 
-def fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> Attempt:
+def fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None, bond=0.0,
+             free=None) -> Attempt:
     """Levenberg–Marquardt from one start, dropping points beyond 6 sigma (module docs);
-    ``last``: a solution to warm-start the first solve from (a stack's last frame)."""
+    ``last``: a solution to warm-start the first solve from (a stack's last frame);
+    ``bond``: the Bond number to start from (held there unless ``free[6]``); ``free``: the
+    parameters that move (default all but the Bond number)."""
     k0, w0, R00 = start
-    theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0])
-    sol = model.solve(k0, w0, b=b_over_k * k0, warm_start=last, raise_on_failure=False)
+    theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0, float(bond)])
+    sol = solve_at(model, k0, w0, b_over_k, bond, last)
     d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
     keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
     if last is not None:                # a warm start is close: its own 6 sigma at once
@@ -59,7 +62,7 @@ def fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None) -> At
         obj = Objective(model, b_over_k, pts[keep], sq_w[keep])
         obj.last = sol if sol.success else last
         obj.seed(theta, sol)
-        theta, _, sol, _, it = levenberg_marquardt(obj, theta, max_iter)
+        theta, _, sol, _, it = levenberg_marquardt(obj, theta, max_iter, free=free)
         total += it
         d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
         sigma = 1.4826 * float(np.median(d[keep]))     # median |d| = 0.6745 sigma

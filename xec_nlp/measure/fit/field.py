@@ -101,7 +101,7 @@ def _position(fit):
 
 def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, inverted=None,
               model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True,
-              warm_start=None) -> FieldFit:
+              warm_start=None, bond=0.0, density_difference=None) -> FieldFit:
     """Fit every sphere of a field of view (see the module docs).
 
     Parameters
@@ -111,6 +111,9 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         In the unit of ``length_unit`` metres (default um), together 1 nm .. 1 mm.
     library, gamma, length_unit, inverted, model, contact_mask_px, move_grey_glass :
         As for :func:`~xec_nlp.measure.fit.view.fit_image`.
+    bond, density_difference :
+        Gravity, as for :func:`~xec_nlp.measure.fit.profile.fit_profile`: ``bond="fit"``
+        fits every sphere's Bond number.
     warm_start : FieldFit, optional
         The fit of the previous frame of a stack: each sphere starts from the fit of
         the sphere nearest to it there (within that one's radius; else from the library).
@@ -128,7 +131,8 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
                         f"got {type(warm_start).__name__}")
     img = load_image(image)
     options = dict(gamma=gamma, length_unit=length_unit, model=model,
-                   contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
+                   contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass, bond=bond,
+                   density_difference=density_difference)
     try:
         fld = read_field(img, inverted=inverted)
     except ValueError as err:

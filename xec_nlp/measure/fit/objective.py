@@ -1,12 +1,14 @@
 """The fit's objective: signed distances of edge points to the model curve, and its minimiser.
 
-Room: *measurement* (one fit).  The model curve is the solved profile ``(rho, z)``
-[R0] scaled by ``R0``, its axis at ``x = axis``, continued by the glass line; the
-six parameters are ``theta = (log k, w, log R0, axis, z0, tilt)``
-(:data:`PARAMS`).  :class:`Objective` gives the length-weighted signed distances of
-the points to that curve, each ``(k, w)`` solved once and warm-started from the last;
-:func:`levenberg_marquardt` minimises their squares, any subset of the parameters
-free.  Nothing here knows where the points came from.
+Room: *measurement*, stage *fit* (one fit).  The model curve is the solved profile
+``(rho, z)`` [R0] scaled by ``R0``, its axis at ``x = axis``, continued by the glass
+line; the seven parameters are ``theta = (log k, w, log R0, axis, z0, tilt, bond)``
+(:data:`PARAMS`; ``bond`` is the Bond number ``drho g R0^2 / gamma``, free only in a fit
+that frees it, else held at its given value).  :class:`Objective` gives the
+length-weighted signed distances of the points to that curve, each ``(k, w, bond)``
+solved once and warm-started from the last; :func:`levenberg_marquardt` minimises their
+squares, any subset of the parameters free.  Nothing here knows where the points came
+from.
 """
 
 from __future__ import annotations
@@ -15,7 +17,13 @@ import math
 
 import numpy as np
 
-PARAMS = ("log_k", "w", "log_R0", "axis", "z0", "tilt")
+PARAMS = ("log_k", "w", "log_R0", "axis", "z0", "tilt", "bond")
+#: the parameters each of which needs a solve of the model to move (the others move the
+#: solved curve as a whole: their Jacobian columns are analytic)
+SOLVED = (0, 1, 6)
+#: the Bond numbers a fit may reach: a sessile drop flattened up to a puddle, and a
+#: sphere hanging under the glass (negative) up to where hanging drops come off
+BOND_RANGE = (-1.0, 10.0)
 #: the adhesion a fit may reach: 0.02 is a contact angle of 169 degrees, 1.998 of 2.6
 W_RANGE = (0.02, 1.998)
 SUBSTRATE_REACH = 50.0   # the glass line in the model extends this far [R0]
@@ -76,7 +84,7 @@ def curve_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
 def to_model_frame(points, theta):
     """Levelled points -> model frame [input units]: shifted to the axis and
     the glass, and turned by the residual tilt."""
-    _, _, _, axis, z0, tilt = theta
+    axis, z0, tilt = theta[3:6]
     c, s = math.cos(tilt), math.sin(tilt)
     x, z = points[:, 0] - axis, points[:, 1] - z0
     return np.column_stack([c * x + s * z, -s * x + c * z])
@@ -109,8 +117,13 @@ def geometric_jacobian(points, sq_weights, theta, profile):
     return sq_weights[:, None] * np.column_stack(cols)
 
 
+def bond_of(theta) -> float:
+    """The Bond number of ``theta`` (0 for a six-parameter theta of a fit without gravity)."""
+    return float(theta[6]) if len(theta) > 6 else 0.0
+
+
 class Objective:
-    """Residuals of theta, each (k, w) solved once and warm-started from the nearest."""
+    """Residuals of theta, each (k, w, bond) solved once and warm-started from the nearest."""
 
     def __init__(self, model, b_over_k, points, sq_w):
         self.model, self.b_over_k = model, b_over_k
@@ -119,17 +132,16 @@ class Objective:
         self.last = None
 
     def seed(self, theta, sol):
-        """Take ``sol`` as the solve at ``theta``'s ``(log k, w)`` (one made already)."""
+        """Take ``sol`` as the solve at ``theta``'s ``(log k, w, bond)`` (one made already)."""
         if sol is not None and sol.success:
-            self.cache[(round(theta[0], 12), round(theta[1], 12))] = sol
+            self.cache[(round(theta[0], 12), round(theta[1], 12), round(bond_of(theta), 12))] = sol
             self.last = sol
 
-    def solution(self, log_k, w):
-        key = (round(log_k, 12), round(w, 12))
+    def solution(self, log_k, w, bond=0.0):
+        key = (round(log_k, 12), round(w, 12), round(bond, 12))
         if key not in self.cache:
             k = math.exp(log_k)
-            sol = self.model.solve(k, w, b=self.b_over_k * k, warm_start=self.last,
-                                   raise_on_failure=False)
+            sol = solve_at(self.model, k, w, self.b_over_k, bond, self.last)
             if len(self.cache) > 64:
                 self.cache.clear()
             self.cache[key] = sol
@@ -138,34 +150,44 @@ class Objective:
         return self.cache[key]
 
     def __call__(self, theta):
-        sol = self.solution(theta[0], theta[1])
+        sol = self.solution(theta[0], theta[1], bond_of(theta))
         r, s, side = residuals(self.points, self.sq_w, theta, sol.profile)
         return r, sol, s, side
 
 
-MAX_STEP = np.array([1.0, 0.2])   # largest LM step in log k and log R0
+def solve_at(model, k, w, b_over_k, bond=0.0, warm_start=None):
+    """The model's solve at ``(k, w, b = b_over_k k)`` and Bond number ``bond`` (a model
+    without gravity is asked for none: its solves stay those it always made)."""
+    extra = {"bond": bond} if bond else {}
+    return model.solve(k, w, b=b_over_k * k, warm_start=warm_start, raise_on_failure=False,
+                       **extra)
+
+
+MAX_STEP = np.array([1.0, 0.2, 0.5])   # largest LM step in log k, log R0 and bond
 #: a step smaller than this fraction of every free parameter's least-squares sigma ends
 #: the minimisation (the last steps of a converged fit only chase the solves' noise)
 STEP_TOL = 0.02
-STEPS = np.array([1e-3, 1e-4])   # forward-difference steps in log k and w
+#: forward-difference steps in log k, w and bond
+STEPS = {0: 1e-3, 1: 1e-4, 6: 1e-3}
 
 
 def jacobian(obj, theta, r, free=None):
-    """Jacobian of the residuals: forward differences in log k and w (a solve each),
+    """Jacobian of the residuals: forward differences in log k, w and bond (a solve each),
     :func:`geometric_jacobian` in the four geometric parameters; columns of parameters
-    not ``free`` are left 0."""
+    not ``free`` are left 0 (``free`` None: all of a six-parameter theta, all but bond
+    of a seven-parameter one)."""
+    if free is None:
+        free = np.arange(len(theta)) < 6
     obj.jacobian_at = np.array(theta, dtype=float)
-    J = np.zeros((r.size, 6))
-    for j in range(2):
-        if free is None or free[j]:
+    J = np.zeros((r.size, len(theta)))
+    for j in SOLVED:
+        if j < len(theta) and free[j]:
             th = theta.copy()
             th[j] += STEPS[j]
             J[:, j] = (obj(th)[0] - r) / STEPS[j]
-    if free is None or np.any(free[2:]):
-        sol = obj.solution(theta[0], theta[1])
-        J[:, 2:] = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile)
-        if free is not None:
-            J[:, 2:] *= free[2:]
+    if np.any(free[2:6]):
+        sol = obj.solution(theta[0], theta[1], bond_of(theta))
+        J[:, 2:6] = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile) * free[2:6]
     return J
 
 
@@ -179,7 +201,7 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
     step was accepted, the Gauss-Newton step is smaller than :data:`STEP_TOL` of every
     free parameter's sigma (the minimum is reached: further trials would only chase the
     solves' noise), or when ten ever more damped trials all fail."""
-    free = np.ones(len(theta), dtype=bool) if free is None else np.asarray(free, dtype=bool)
+    free = (np.arange(len(theta)) < 6) if free is None else np.asarray(free, dtype=bool)
     r, sol, *_ = obj(theta)
     lam, it, J, moved = 1e-3, 0, None, False
     for it in range(1, max_iter + 1):
@@ -195,9 +217,12 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
         for _ in range(10):
             delta = np.zeros(len(theta))
             delta[free] = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-300), g)
-            scale = np.max(np.abs(delta[[0, 2]]) / MAX_STEP)
+            limited = [0, 2] + ([6] if len(theta) > 6 else [])
+            scale = np.max(np.abs(delta[limited]) / MAX_STEP[:len(limited)])
             trial = theta + delta / max(scale, 1.0)
             trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
+            if len(trial) > 6:
+                trial[6] = min(max(trial[6], BOND_RANGE[0]), BOND_RANGE[1])
             r_new, sol_new, *_ = obj(trial)
             if sol_new.success and r_new @ r_new < r @ r:
                 gain = (r @ r - r_new @ r_new) / max(r @ r, 1e-300)

@@ -24,6 +24,7 @@ the liquid limit is reported as a 95 % upper bound.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -37,6 +38,8 @@ from .attempt import (DROP_LIMIT, K_LIQUID, MISFIT_LIMIT, capped_cost, fit_from,
                       on_library_edge, predicted, troubles, unmoved_fit)
 from .objective import W_RANGE, Objective, jacobian
 from .start import library_starts
+from .gravity import (GRAVITY_SHARE, bond_option, gravity_explains, tension_from_bond,
+                      young_angle)
 from .uncertainty import K_BOUND_RANGE, covariance, k_lower_bound, k_upper_bound
 
 
@@ -57,7 +60,7 @@ class ProfileFit:
     k_std: float
     w_std: float
     R0_std: float
-    cov: np.ndarray                 # of (log k, w, log R0, axis, z0, tilt)
+    cov: np.ndarray                 # of (log k, w, log R0, axis, z0, tilt, bond)
     residual_rms: float             # length-weighted rms distance [input unit]
     noise: float                    # the edge's noise where it is clean (cap top, glass) [input unit]
     n_points: int
@@ -96,6 +99,14 @@ class ProfileFit:
     time_s: float = math.nan
     #: change of ``(log k, w, log R0)`` from the fit it was warm-started from (None if cold)
     step: np.ndarray | None = field(default=None, repr=False)
+    #: the Bond number ``drho g R0^2 / gamma`` of the fit (the value given, 0 by default;
+    #: fitted with ``bond="fit"``, then with its sigma, else ``bond_std`` is 0)
+    bond: float = 0.0
+    bond_std: float = 0.0
+    #: Young's contact angle of the fluid ``arccos(w - 1)`` [deg] (the liquid's angle on the
+    #: glass, what a goniometer reads; from ``w`` with ``s = 1``) and its sigma
+    young_angle: float = math.nan
+    young_angle_std: float = math.nan
 
     @property
     def model_profile(self) -> np.ndarray:
@@ -111,7 +122,7 @@ class ProfileFit:
         half = np.vstack([[prof[0, 0] + reach, 0.0], prof])
         both = np.vstack([np.column_stack([-half[:, 0], half[:, 1]]),
                           np.column_stack([half[::-1, 0], half[::-1, 1]])])
-        _, _, _, axis, z0, tilt = self.theta
+        axis, z0, tilt = self.theta[3:6]
         c, s = math.cos(tilt), math.sin(tilt)
         x, z = both[:, 0], both[:, 1]
         return np.column_stack([c * x - s * z + axis, s * x + c * z + z0])
@@ -136,7 +147,8 @@ class ProfileFit:
         out = {"k": self.k, "k_std": self.k_std, "k_upper_95": self.k_upper_95,
                "k_lower_95": self.k_lower_95, "w": self.w, "w_std": self.w_std, "R0": self.R0,
                "R0_std": self.R0_std, "residual_rms": self.residual_rms, "noise": self.noise,
-               "misfit": self.misfit,
+               "misfit": self.misfit, "bond": self.bond, "bond_std": self.bond_std,
+               "young_angle": self.young_angle, "young_angle_std": self.young_angle_std,
                "n_points": self.n_points, "dropped_fraction": self.dropped_fraction,
                "flags": " ".join(self.flags), "success": self.success, "message": self.message,
                "warnings": "; ".join(self.warnings)}
@@ -147,7 +159,8 @@ class ProfileFit:
 
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
                 z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None,
-                edge_position=0.0, warm_start=None, noise_floor=0.0) -> ProfileFit:
+                edge_position=0.0, warm_start=None, noise_floor=0.0, bond=0.0,
+                density_difference=None) -> ProfileFit:
     """Fit ``(k, w, R0)`` of the XEC model to one sphere's side-view edge.
 
     Parameters
@@ -176,10 +189,32 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         The smallest noise the edge is taken to have (input unit): an outline traced
         to sub-pixel precision is not known better than a fraction of a pixel, and the
         misfit is measured against at least this.
+    bond : float or "fit"
+        The Bond number ``Bo = drho g R0^2 / gamma`` of the model (default 0: no gravity,
+        right for microspheres, whose Bo is below 0.002); a number holds it there,
+        ``"fit"`` fits it as a seventh parameter with its sigma (a millimetre drop or bead,
+        flattened by its weight).  Negative: a sphere hanging under the glass.
+    density_difference : float, optional
+        ``drho`` [kg/m^3] of the sphere against the air: with ``bond="fit"`` and a length
+        unit, the surface tension ``gamma = drho g R0^2 / Bo`` [N/m] and its sigma (the
+        sessile-drop tensiometry of a goniometer) join ``physical``.
+
+    Returns
+    -------
+    ProfileFit
     """
-    length_unit = positive("length_unit", length_unit, "metres per input unit, e.g. 1e-6 for um")
+    if length_unit is not None:
+        length_unit = positive("length_unit", length_unit, "metres per input unit, e.g. 1e-6 for um "
+                               "(None: no scale, lengths in pixels)")
+    bond, bond_free = bond_option(bond)
+    if density_difference is not None:
+        density_difference = positive("density_difference", density_difference,
+                                      "drho of the sphere against its surroundings [kg/m^3]")
     if gamma is not None:
         gamma = positive("gamma", gamma, "surface tension [N/m]")
+        if length_unit is None:
+            raise ValueError("gamma needs a length scale: give length_unit (metres per input "
+                             "unit); without one, K [Pa] cannot be had")
     if library is not None and not isinstance(library, ProfileLibrary):
         raise TypeError(f"library must be a ProfileLibrary (xec_nlp.build_library, "
                         f"ProfileLibrary.load) or None for the default, got "
@@ -197,13 +232,17 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     sq_w = np.sqrt(weights / weights.mean())
     noise = max(edge.clean_noise, float(noise_floor))
     b_over_k = library.b_over_k
+    free = np.array([True] * 6 + [bond_free])
+    attempt = functools.partial(fit_from, model, b_over_k, edge, pts, sq_w, max_iter=max_iter,
+                                free=free)
     if warm_start is not None:
         first = predicted(warm_start)
-        best = fit_from(model, b_over_k, edge, pts, sq_w, first, max_iter, warm_start.solution)
+        best = attempt(first, last=warm_start.solution,
+                       bond=warm_start.bond if bond_free else bond)
         others = 2
     else:
         starts = library_starts(edge, library, sq_w)
-        best = fit_from(model, b_over_k, edge, pts, sq_w, starts[0], max_iter)
+        best = attempt(starts[0], bond=bond)
         others = None
     cap = max(6.0 * noise, 0.01 * edge.R0_guess)
     tried = 1
@@ -211,7 +250,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         if others is not None:             # a warm start that went wrong: the library's best
             starts = [None] + library_starts(edge, library, sq_w, others)
         for start in starts[1:]:
-            other = fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter)
+            other = attempt(start, bond=bond)
             tried += 1
             if capped_cost(other, weights, cap) < capped_cost(best, weights, cap):
                 best = other
@@ -222,12 +261,14 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     obj.last = sol
     obj.seed(theta, sol)
     r, sol, s, side = obj(theta)
-    J = jacobian(obj, theta, r)
+    J = jacobian(obj, theta, r, free)
     kept_w = weights[keep]
     rms = float(math.sqrt(np.sum(kept_w * (r / sq_w[keep]) ** 2) / np.sum(kept_w)))
     rms_all = float(math.sqrt(np.sum(weights * best.distances**2) / np.sum(weights)))
     misfit = misfit_of(best.distances, weights, noise)
-    cov = covariance(J, r, side, s, sq_w[keep], edge.on_substrate[keep], edge_position, misfit)
+    cov = np.zeros((len(theta), len(theta)))       # the fixed parameters: no variance
+    cov[np.ix_(free, free)] = covariance(J[:, free], r, side, s, sq_w[keep],
+                                         edge.on_substrate[keep], edge_position, misfit)
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     k, w, R0 = math.exp(theta[0]), float(theta[1]), math.exp(theta[2])
     warnings, notes, flags = list(edge.warnings), [], []
@@ -256,6 +297,14 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         warnings.append(f"the model misses the edge: its rms distance to all points is "
                         f"{misfit:.1f}x the noise of the edge where it is clean ({noise:.3g}); the "
                         "error bars are widened by it, but the shape is not the model's")
+        if not bond_free:
+            flattened = gravity_explains(obj, theta, r, J, free)
+            if flattened is not None:
+                flags.append("gravity")
+                warnings.append(f"the residual is the flattening gravity makes: a Bond number "
+                                f"near {flattened:.2g} explains {100 * GRAVITY_SHARE:.0f} % or "
+                                "more of it (a millimetre drop or bead); fit it with "
+                                "bond='fit' (xec-fit --bond fit)")
     if theta[1] >= W_RANGE[1] - 1e-6:
         flags.append("w_bound")
         warnings.append("w reached its upper bound 2 (complete wetting): the foot is not resolved")
@@ -265,10 +314,10 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
     if (k < K_LIQUID or k > K_BOUND_RANGE[1] or std[0] > 1.0) and not unmoved:
         flags.append("k_bound")
         if k < 1.0:         # towards the liquid: the shape bounds k from above
-            k_upper = k_upper_bound(obj, theta, r, cov)
+            k_upper = k_upper_bound(obj, theta, r, cov, free=free)
             what = f"the shape is a liquid's within the noise; k < {k_upper:.3g} at 95 %"
         else:               # towards the rigid sphere: from below
-            k_lower = k_lower_bound(obj, theta, r, cov)
+            k_lower = k_lower_bound(obj, theta, r, cov, free=free)
             what = f"the shape is a rigid sphere's within the noise; k > {k_lower:.3g} at 95 %"
         lo, hi = K_BOUND_RANGE
         if k_upper >= hi / 1.0001 or k_lower <= lo * 1.0001:     # the walk met its end
@@ -285,6 +334,9 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         if "k_bound" in flags:
             physical.update(K_Pa=math.nan, K_Pa_std=math.nan, K_Pa_upper_95=k_upper * gamma / R0_m,
                             K_Pa_lower_95=k_lower * gamma / R0_m)
+    if density_difference is not None and bond_free and length_unit is not None:
+        physical = dict(physical or {}, **tension_from_bond(theta, cov, density_difference,
+                                                             length_unit))
     k_std = math.nan if "k_bound" in flags or unmoved else k * std[0]
     w_std = math.nan if unmoved else float(std[1])
     step = None
@@ -297,4 +349,5 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
                       iterations=best.iterations, solution=sol, edge=edge, theta=theta,
                       warnings=warnings, physical=physical, dropped_fraction=dropped,
                       misfit=misfit, k_upper_95=k_upper, k_lower_95=k_lower, flags=flags,
-                      step=step)
+                      step=step, bond=float(theta[6]), bond_std=float(std[6]),
+                      **young_angle(w, std[1]))

@@ -100,32 +100,35 @@ CHI2_95 = 3.841
 K_BOUND_RANGE = (1e-2, 1e4)
 
 
-def k_upper_bound(obj, theta, r, cov, k_max=K_BOUND_RANGE[1]):
+def k_upper_bound(obj, theta, r, cov, k_max=K_BOUND_RANGE[1], free=None):
     """The 95 % upper bound of k of a fit whose k runs to the liquid limit: the k above
     the optimum where the profile of the cost (the other five parameters refitted)
     rises by :data:`CHI2_95` in units of the residual variance, that variance scaled
     by the HAC covariance of log R0 over its plain least-squares one (the edge's
-    correlation length); ``k_max`` when it never does."""
-    return _k_bound(obj, theta, r, cov, math.log(k_max), +1)
+    correlation length); ``k_max`` when it never does.  ``free``: the fit's free
+    parameters (default all but the Bond number)."""
+    return _k_bound(obj, theta, r, cov, math.log(k_max), +1, free)
 
 
-def k_lower_bound(obj, theta, r, cov, k_min=K_BOUND_RANGE[0]):
+def k_lower_bound(obj, theta, r, cov, k_min=K_BOUND_RANGE[0], free=None):
     """The 95 % lower bound of k of a fit whose k runs to the rigid limit (a sphere
     that hardly flattens): as :func:`k_upper_bound`, walking down; ``k_min`` when the
     cost never rises by :data:`CHI2_95`."""
-    return _k_bound(obj, theta, r, cov, math.log(k_min), -1)
+    return _k_bound(obj, theta, r, cov, math.log(k_min), -1, free)
 
 
-def _k_bound(obj, theta, r, cov, log_limit, direction):
+def _k_bound(obj, theta, r, cov, log_limit, direction, free=None):
     from .objective import jacobian, levenberg_marquardt
-    J = jacobian(obj, theta, r)
+    fit_free = (np.arange(len(theta)) < 6) if free is None else np.asarray(free, dtype=bool)
+    J = jacobian(obj, theta, r, fit_free)[:, fit_free]
     n, p = J.shape
     s2 = float(r @ r) / max(n - p, 1)
     JtJ_inv = np.linalg.pinv(J.T @ J)
     inflation = max(cov[2, 2] / max(s2 * JtJ_inv[2, 2], 1e-300), 1.0)
     scale = s2 * inflation
     base = float(r @ r)
-    free = np.array([False, True, True, True, True, True])
+    free = fit_free.copy()
+    free[0] = False
     step = 0.25 * math.log(10) * direction
     start = (max(theta[0], math.log(1e-6)) if direction > 0 else min(theta[0], math.log(1e12)))
     th, log_prev, rise_prev = theta.copy(), theta[0], 0.0

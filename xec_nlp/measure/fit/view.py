@@ -61,8 +61,12 @@ PIXEL_RANGE_M = (1e-9, 1e-3)
 
 
 def check_pixel_size(pixel_size, length_unit):
-    """ValueError unless ``pixel_size * length_unit`` is a length in :data:`PIXEL_RANGE_M`."""
+    """ValueError unless ``pixel_size * length_unit`` is a length in :data:`PIXEL_RANGE_M`
+    (``length_unit`` None: a photograph without a scale, lengths in pixels; then only
+    ``pixel_size > 0`` is checked)."""
     positive_length("pixel_size", pixel_size)
+    if length_unit is None:
+        return
     positive_length("length_unit", length_unit)
     metres = float(pixel_size) * float(length_unit)
     if not PIXEL_RANGE_M[0] <= metres <= PIXEL_RANGE_M[1]:
@@ -110,7 +114,8 @@ def _check_angles(fit, emap):
 
 
 def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, inverted=None,
-              z_down=None, model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True):
+              z_down=None, model=None, contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True,
+              bond=0.0, density_difference=None):
     """Fit ``(k, w, R0)`` to a side view: :func:`edges_from_image`, then
     :func:`~xec_nlp.measure.fit.profile.fit_profile`.  ``pixel_size`` in the length
     unit of ``length_unit`` metres (default um), together 1 nm .. 1 mm
@@ -121,6 +126,9 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     the air wedge there, which reads as a foot; 0 keeps them).  ``move_grey_glass``:
     a glass lighter than the sphere has its points moved to its own step
     (:func:`~xec_nlp.measure.edge.glass.glass_shift`; False keeps them where the outline level put them).
+    ``bond``, ``density_difference``: gravity, as for
+    :func:`~xec_nlp.measure.fit.profile.fit_profile` (``bond="fit"`` fits the Bond number;
+    ``length_unit=None`` with ``pixel_size=1`` fits a photograph without a scale, in pixels).
     Returns the fit with its ``edge_map`` attached; raises ValueError when the
     image shows no glass line or no object."""
     check_pixel_size(pixel_size, length_unit)
@@ -143,11 +151,13 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
             raise ValueError(f"{several} [{err}]") from None
         raise
     return fit_edge_map(emap, library, gamma=gamma, length_unit=length_unit, model=model,
-                        contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass)
+                        contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass,
+                        bond=bond, density_difference=density_difference)
 
 
 def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, model=None,
-                 contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True, warm_start=None):
+                 contact_mask_px=CONTACT_MASK_PX, move_grey_glass=True, warm_start=None,
+                 bond=0.0, density_difference=None):
     """The fit of :func:`fit_image` to an edge map (one sphere's); ``warm_start``: a fit
     of the same sphere (the last frame of a stack) to start from instead of the library."""
     if emap.edge is None:
@@ -163,7 +173,8 @@ def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, m
     radius = min(mask_px * pixel_size, CONTACT_MASK_R0 * full.R0_guess)
     gone = near_contacts(full, radius)
     fit = fit_profile(None, None, library, gamma=gamma, length_unit=length_unit, model=model,
-                      edge=subset(full, ~gone), warm_start=warm_start,
+                      edge=subset(full, ~gone), warm_start=warm_start, bond=bond,
+                      density_difference=density_difference,
                       edge_position=EDGE_POSITION_PX * pixel_size,
                       noise_floor=NOISE_FLOOR_PX * pixel_size)
     _check_left_out(fit, full, gone, pixel_size)
