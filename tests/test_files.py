@@ -120,8 +120,11 @@ def test_a_file_of_several_channels_is_refused_without_channel_and_read_with_it(
             open_recording(path, channel=0, scene=3)
 
 
-def test_a_file_of_z_planes_and_time_points_is_refused_without_z(tmp_path):
+def test_an_ambiguous_file_is_refused_saying_how_to_choose(tmp_path):
+    """Z planes and time points: refused without --z, which picks the plane; no X and Y
+    axes: refused."""
     _bioio()
+    from bioio_ome_zarr.writers import OMEZarrWriter
     data = np.zeros((3, 1, 2, 48, 64), np.uint8)
     data[:, :, 1] = 7
     path = _zarr(tmp_path / "zt.ome.zarr", data)
@@ -130,6 +133,13 @@ def test_a_file_of_z_planes_and_time_points_is_refused_without_z(tmp_path):
     rec = open_recording(path, z=1)
     assert (rec.frames, int(rec.frame(0).max())) == (3, 7)
     assert rec.times_s == pytest.approx([0.0, 0.5, 1.0])
+    lines = np.zeros((3, 4, 40), np.uint8)                 # t, c, z: no image at all
+    writer = OMEZarrWriter(str(tmp_path / "lines.ome.zarr"), level_shapes=lines.shape,
+                           dtype=lines.dtype, axes_names=["t", "c", "z"],
+                           axes_types=["time", "channel", "space"], physical_pixel_size=[1, 1, 1])
+    writer.write_full_volume(lines)
+    with pytest.raises(ValueError, match=r"its axes TCZ have no X and Y"):
+        open_recording(tmp_path / "lines.ome.zarr")
 
 
 def test_xec_fit_fits_a_channel_of_an_ome_zarr_and_an_ome_tiff(lib_path, view, tmp_path):

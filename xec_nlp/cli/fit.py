@@ -280,9 +280,10 @@ def _draw(res, out, overlays, tiles, selection=None):
         frame, ff = res.fields[-1]
         image = rec.frame(frame if frame != "" else 0)
         ax = plotting.plot_field(ff, image=image)
-        if frame != "":
-            ax.set_title(f"frame {frame} of {rec.frames}" + (f"; {ax.get_title()}" if ax.get_title() else ""),
-                         fontsize=7)
+        where = f"scene {rec.scene}, channel {rec.channel}" if rec.scene is not None else ""
+        if frame != "" or where:        # a stack's frame; a microscope file's scene and channel
+            ax.set_title("; ".join(t for t in (f"frame {frame} of {rec.frames}" if frame != "" else "",
+                                               where, ax.get_title()) if t), fontsize=7)
         _save(ax.figure, name)
         for fit in res.fits:
             f = fit.frame if fit.frame != "" else 0
