@@ -34,6 +34,7 @@ nav:
       - Measurement: api/measure.md
       - Outputs, figures, utilities: api/utilities.md
   - Contributing: contributing.md
+  - Changelog: changelog.md
 not_in_nav: |
   accuracy/error_vs_time.md
   stability/stability.md

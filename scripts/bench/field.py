@@ -1,4 +1,4 @@
-"""Benchmark of fields of view and stacks (issue 19): a field of five spheres at
+"""Benchmark of fields of view and stacks: a field of five spheres at
 1600 x 1200 px against a single-sphere view of the same size, a stack frame
 warm-started from the last against a cold one, and a batch of five-sphere images on
 1 and on 2 worker processes, same run.  Ratios are the measure (machines differ).
@@ -6,9 +6,9 @@ warm-started from the last against a cold one, and a batch of five-sphere images
     python -m scripts.bench.field [--repeat 2] [--frames 6] [--images 20] [--single F.npy]
                                   [--md PAGE]
 
-Runs on older releases too: ``python -m scripts.bench.field --single /tmp/one.npy
+Runs on older releases too: ``python -m scripts.bench.field --single one.npy
 --images 0`` once here (it writes the single view), then ``scripts/bench_against.py
-REV scripts.bench.field -- --single /tmp/one.npy --images 0``: both trees time
+REV scripts.bench.field -- --single one.npy --images 0``: both trees time
 ``fit_image`` on that one image (each with its own default library); where
 ``fit_field`` is missing the rest is skipped.
 """

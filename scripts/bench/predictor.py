@@ -1,4 +1,4 @@
-"""How far along the secant a continuation's predictor should step (issue #11).
+"""How far along the secant a continuation's predictor should step.
 
     python -m scripts.bench.predictor [--ns 50 200 800] [--fractions 1 0.75 0.5 0.25 0]
                                 [--meniscus] [--step-mu-init 1e-9 1e-12]
@@ -6,7 +6,7 @@
 
 40-point k-sweeps over 0.1-200 (the paper's range) at five (w, b/k) cases, each
 walked with the predictor taking a fraction of the secant step (1: the full
-secant, the default before issue #11's last change; 0: the last solution
+secant, the default up to commit 717f746; 0: the last solution
 itself), same model, same run.  Per case and fraction: the mean and largest
 IPOPT iterations of the warm steps (the cold first point left out; iteration
 counts do not depend on the machine's load), the solver time of the warm steps

@@ -1,5 +1,5 @@
-"""The views whose fits had gone wrong (issue 19), fitted again: errors in sigmas, the
-misfit, the flags.  Rendered by ``xec_nlp.testing.synthetic`` (no code shared with
+"""Views that are easy to fit wrong, fitted with the default library: errors in sigmas,
+the misfit, the flags.  Rendered by ``xec_nlp.testing.synthetic`` (no code shared with
 the fit), profiles solved at n = 400, the default library and fit model.
 
     python -m scripts.reports.hard_views [--md PAGE]

@@ -1,6 +1,5 @@
-"""Fits of inputs made without the project's renderer (issue 19: "test on data you did
-not make"): fields of view drawn here by polygon rasterisation, and edge points sampled
-the way an edge detector gives them.
+"""Fits of inputs made without the project's renderer: fields of view drawn here by
+polygon rasterisation, and edge points sampled the way an edge detector gives them.
 
     python -m scripts.reports.independent_inputs [--fields 40] [--edges 16] [--seed 0]
                                                  [--md PAGE]
@@ -99,7 +98,8 @@ def turned(img, truth, turn):
 
 
 def within(fit, k, w, R0):
-    """Issue 19's tolerances, or an error within 2.5 sigma with sigma at most 2.5x them."""
+    """Within the fitting tolerances (k 10 %, w 0.02, R0 1 %), or an error within 2.5 sigma
+    with sigma at most 2.5x them."""
     def ok(value, std, true, tol):
         return abs(value - true) < tol or (abs(value - true) <= 2.5 * std and std <= 2.5 * tol)
     return ok(fit.k, fit.k_std, k, 0.1 * k) and ok(fit.w, fit.w_std, w, 0.02) and \

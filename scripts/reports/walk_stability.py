@@ -1,4 +1,4 @@
-"""Continuation on stiff and extreme cases: walks against cold solves (issue #11).
+"""Continuation on stiff and extreme cases: walks against cold solves.
 
     python -m scripts.reports.walk_stability [--ns 100 400] [--per-decade 1] [--check-n 1600]
                                      [--ks K..] [--ws W..] [--bk B..] [--method profile|auto]
@@ -15,8 +15,9 @@ mesh to see which of the two is nearer the mesh-converged answer.  Prints a
 summary per n and the differing cases; writes walks.csv (incrementally) when
 ``--out`` is given.  ``--step-options`` (a JSON object) gives the walks'
 models IPOPT options for their steps (``XECModel(step_options=...)``).  ``--ks``
-(the decades' ends of the walk), ``--ws`` and ``--bk`` replace the grid (issue 21's
-cases: ``--ks 30 300 3000 --per-decade 5 --ws 1.99 1.995 1.999 --bk 3``);
+(the decades' ends of the walk), ``--ws`` and ``--bk`` replace the grid (the walks near
+complete wetting of the accuracy page:
+``--ks 30 300 3000 --per-decade 5 --ws 1.99 1.995 1.999 --bk 3``);
 ``--method auto`` walks the default model (the meniscus at large k) instead of the
 full profile.  The summary counts the steps continuation checked against a cold solve
 (a jump from its secant prediction) and those it noted as on another minimum.

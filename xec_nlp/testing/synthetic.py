@@ -183,7 +183,7 @@ def synthetic_edge(profile, R0=30.0, tilt_deg=0.0, shift=(0.0, 0.0), noise=0.005
     """Side-view edge points of a solved profile, as an edge detector would give
     them: both sides, flat substrate of length ``substrate`` (units of R0) on
     either side, uneven sampling, Gaussian noise of ``noise * R0``, tilted and
-    shifted.  The first session's generator (uniform sampling along the whole
+    shifted.  The simple generator (uniform sampling along the whole
     edge); :func:`sample_edge` samples the parts the way detectors do."""
     rng = np.random.default_rng(rng)
     rho0 = profile[0, 0]
