@@ -1,4 +1,4 @@
-"""Benchmark of single cold XEC solves against mesh size (issue #2).
+"""Benchmark of single cold XEC solves against mesh size.
 
 For n in {50, 100, 200, 400, 800, 1600} at k = 1 and k = 10 (w = 1.95, s = 1,
 b = 3k) prints cold-solve wall time (median of --repeat runs, model already

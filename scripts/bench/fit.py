@@ -1,4 +1,4 @@
-"""Benchmark of the profile library and of fits (issue #5).
+"""Benchmark of the profile library and of fits.
 
 Builds the library 10 w (1.5..1.95) x 100 k (0.1..100) at n = 200 on a
 2-worker process pool, then fits synthetic side views (R0 = 10-60 um, tilt up

@@ -1,4 +1,4 @@
-"""Benchmark of the image path (issue #9): edge extraction and image-to-fit
+"""Benchmark of the image path: edge extraction and image-to-fit
 time at about 1000 x 600 pixels with the library loaded, and a batch of
 images on 1 and on 2 worker processes, same run.
 

@@ -1,4 +1,4 @@
-"""Timings of the landscape queries (issue #4): one XEC eps-band at n = 200
+"""Timings of the landscape queries: one XEC eps-band at n = 200
 (>= 40 constrained solves) and one sensitivity query (first, with the build of
 the derivative functions, and repeated).
 

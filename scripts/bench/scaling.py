@@ -1,4 +1,4 @@
-"""Time per IPOPT iteration against mesh size, with the fitted exponent (issue #6).
+"""Time per IPOPT iteration against mesh size, with the fitted exponent.
 
 For n = 25 .. 3200 (doubling), k = 1 and k = 10 (w = 1.95, b = 3k): a warm
 solve at k from the solution at 1.05 k, all on the n-segment mesh (so every

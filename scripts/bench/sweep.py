@@ -1,4 +1,4 @@
-"""Benchmark of the default continuation sweep, warm against cold (issue #3).
+"""Benchmark of the default continuation sweep, warm against cold.
 
 The paper's sweep (w = 1.95, b = 3k, 40 k log-spaced over 0.1-200) at n = 200
 and n = 800: total solver time (sum of per-point wall times, models built

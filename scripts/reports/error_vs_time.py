@@ -1,4 +1,4 @@
-"""Error against run time (issue #6).
+"""Error against run time.
 
 For n in {25, 50, 100, 200, 400, 800, 1600} and k in {0.1, 1, 100, 1e4}
 (w = 1.95, b = 3k): error of U, h, R and the contact radius against the

@@ -1,4 +1,4 @@
-"""Stability report on stiff and extreme cases (issue #6).
+"""Stability report on stiff and extreme cases.
 
 Grid: k in [1e-3, 1e5] (9 decades), w in {0.2, 0.5, 1.0, 1.5, 1.95, 1.999},
 b/k in {0.1, 1, 10, 1e3, 1e5, inf}, n in {25, 100, 400, 1600}.  For each case:
