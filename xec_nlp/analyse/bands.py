@@ -48,10 +48,11 @@ def constrained_profile(model, params, name, values, start: Solution):
     """U*(value) = minimum over every other variable with ``name`` held at
     each of ``values`` (in order; each solve warm-started from the previous)."""
     out, warm = [], start
+    gravity = {"bond": params.bond, "bond_fluid": params.bond_fluid} if params.gravity else {}
     for v in values:
         sol = model.solve(params.k, params.w, params.s, params.b, fix={name: float(v)},
-                          warm_start=warm) if isinstance(model, XECModel) else \
-            model.solve(params.k, params.w, params.s, fix={name: float(v)})
+                          warm_start=warm, **gravity) if isinstance(model, XECModel) else \
+            model.solve(params.k, params.w, params.s, fix={name: float(v)}, **gravity)
         out.append(sol)
         warm = sol
     return out

@@ -25,7 +25,7 @@ from ..solve.api import cached_auto_model, cached_meniscus_model, cached_tea_mod
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
 VARIABLES = {"k": True, "w": False, "s": True, "b": True, "s_gel": True, "w_gel": False,
-             "s_gf": False}
+             "s_gf": False, "bond": False, "bond_fluid": False}
 
 
 @dataclass
@@ -166,10 +166,12 @@ def _lower(walk, cold, log):
 
 
 def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_gel=None,
-                 w_gel=None, s_gf=0.0) -> Params:
+                 w_gel=None, s_gf=0.0, bond=0.0, bond_fluid=None) -> Params:
     """The parameters of one point of a walk along ``vary``: the fixed values with
-    ``vary`` set to ``value``; ``b = b_over_k * k`` unless ``b`` is given."""
-    fixed = {"k": k, "w": w, "s": s, "b": b, "s_gel": s_gel, "w_gel": w_gel, "s_gf": s_gf}
+    ``vary`` set to ``value``; ``b = b_over_k * k`` unless ``b`` is given (``bond_fluid``
+    None: equal to ``bond``, walked with it)."""
+    fixed = {"k": k, "w": w, "s": s, "b": b, "s_gel": s_gel, "w_gel": w_gel, "s_gf": s_gf,
+             "bond": bond, "bond_fluid": bond_fluid}
     fixed[vary] = value
     if fixed["k"] is None:
         raise ValueError(f"a walk along {vary} needs the rigidity k (k=...)")
@@ -182,8 +184,8 @@ def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_
 
 
 def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=None, *,
-                 vary="k", k=None, b=None, s_gel=None, w_gel=None, s_gf=0.0,
-                 solver=None, max_halvings=4, predictor=True, check_branches=True,
+                 vary="k", k=None, b=None, s_gel=None, w_gel=None, s_gf=0.0, bond=0.0,
+                 bond_fluid=None, solver=None, max_halvings=4, predictor=True, check_branches=True,
                  on_solution: Callable[[Solution], None] | None = None) -> Sweep:
     """Solve the model at every value of one parameter by continuation.
 
@@ -203,10 +205,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     start : float, optional
         The value to start from (cold); default: the middle of ``values``
         (geometric for ``k``, ``s``, ``b``; arithmetic for ``w``).
-    vary : {"k", "w", "s", "b", "s_gel", "w_gel", "s_gf"}
+    vary : {"k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "bond", "bond_fluid"}
         The parameter walked along.  Steps, step halving and the predictor use
         ``log`` of it for ``k``, ``s``, ``b``, ``s_gel`` and the value itself for
-        ``w``, ``w_gel``, ``s_gf`` (see :data:`VARIABLES`).
+        ``w``, ``w_gel``, ``s_gf``, ``bond``, ``bond_fluid`` (see :data:`VARIABLES`).
     k : float, optional
         Fixed rigidity, needed when ``vary`` is not ``"k"``.
     s_gel, w_gel, s_gf : float, optional
@@ -214,6 +216,11 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         need ``solver=MeniscusModel(n, split=True)`` (made for you when not given).
     b : float, optional
         Fixed bulk modulus (instead of ``b_over_k * k``).
+    bond, bond_fluid : float, optional
+        Fixed Bond numbers of the gel and of the fluid (default 0, and ``bond``:
+        see :class:`~xec_nlp.model.params.Params`), unless walked along.  A walk along
+        ``bond`` into a hanging sphere's detachment records the points past it as
+        failed (status ``"Detached"``).
     solver : AutoXECModel, XECModel, MeniscusModel or TEAModel, optional
         A model to reuse (its ``n`` wins over ``n``); default: the cached model of
         :func:`~xec_nlp.solve.api.solve_xec` for ``n`` (``method="auto"``: the full
@@ -253,7 +260,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     if math.isnan(b_over_k) or b_over_k < 0:
         raise ValueError(f"b_over_k = {b_over_k} must be >= 0 (inf allowed)")
     fixed = {"k": k, "w": w, "s": s, "b": b, "b_over_k": b_over_k, "s_gel": s_gel,
-             "w_gel": w_gel, "s_gf": s_gf}
+             "w_gel": w_gel, "s_gf": s_gf, "bond": bond, "bond_fluid": bond_fluid}
     params_of = {v: point_params(vary, v, **fixed) for v in values_in}  # every point checked first
     split = any(p.split for p in params_of.values())
     if split and model == "tea":
@@ -275,9 +282,11 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
 
     def solve(v, warm):
         p = params_of[v] if v in params_of else point_params(vary, v, **fixed)
+        gravity = {"bond": p.bond, "bond_fluid": p.bond_fluid} if p.gravity else {}
         if model == "tea":
-            return solver.solve(p.k, p.w, p.s, raise_on_failure=False)
+            return solver.solve(p.k, p.w, p.s, raise_on_failure=False, **gravity)
         extra = {"s_gel": p.s_gel, "w_gel": p.w_gel, "s_gf": p.s_gf} if split else {}
+        extra.update(gravity)
         return solver.solve(p.k, p.w, p.s, p.b, warm_start=warm, raise_on_failure=False, **extra)
 
     def step(v_from, v_to, warm, depth):

@@ -68,9 +68,15 @@ def kkt_functions(nlp) -> KKTFunctions:
 
 def _model_for(solution: Solution, model=None):
     """The model whose NLP ``solution`` is a point of: ``model``, or the cached one of its
-    method and mesh (the paper's terms only; a custom model must be passed)."""
-    if model is not None:
-        return model
+    method and mesh (the paper's terms only; a custom model must be passed); with gravity
+    (``bond != 0``) that model's twin with the gravity term (``model.for_params``)."""
+    if model is None:
+        model = _cached_model_for(solution)
+    for_params = getattr(model, "for_params", None)
+    return for_params(solution.params) if for_params is not None else model
+
+
+def _cached_model_for(solution: Solution):
     if solution.custom_terms:
         raise ValueError("this solution has energy terms other than the paper's: pass the "
                          "model that solved it (model=...)")
@@ -225,7 +231,8 @@ def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
 
 def sensitivity(solution: Solution, model=None) -> dict:
     """Derivatives of h, R, contact_radius, foot_volume and U with respect to
-    k, w, s and b at ``solution`` (implicit function theorem on the KKT system).
+    k, w, s and b at ``solution`` (implicit function theorem on the KKT system), and to
+    ``bond`` and ``bond_fluid`` when it was solved with gravity.
 
     Returns ``{output: {parameter: derivative}}``.  ``dU/dp`` is the partial
     derivative of the Lagrangian (envelope theorem).  Raises
