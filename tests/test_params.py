@@ -101,3 +101,73 @@ def test_cached_models_are_not_shared_between_threads():
         t.join()
     assert set(models) == {"a", "b"} and models["a"] is not models["b"]
     assert all(x.energy == pytest.approx(y.energy, rel=1e-9) for x, y in zip(sweeps["a"], sweeps["b"]))
+
+
+@pytest.mark.parametrize("options, words", [
+    (dict(max_iter=[1]), "IPOPT option max_iter = [1] must be a number or a string"),
+    (dict(max_iter={"a": 1}), "IPOPT option max_iter = {'a': 1} must be a number or a string"),
+    (dict(tol=None), "IPOPT option tol = None must be a number or a string"),
+    (dict(max_iter=True), "IPOPT option max_iter = True must be a number or a string"),
+    (dict(tol=math.nan), "IPOPT option tol = nan must be a number, not NaN"),
+    (dict(max_iter=10**20), "IPOPT option max_iter = 100000000000000000000 must lie within"),
+    (dict(tol=-1.0), "IPOPT option tol = -1.0: must lie in 0 < tol <= +inf"),
+    (dict(max_iter=-3), "IPOPT option max_iter = -3: must lie in 0 <= max_iter <= +inf"),
+    (dict(mu_strategy="bogus"), "IPOPT option mu_strategy = 'bogus': must be one of "
+                                "'monotone', 'adaptive'"),
+    (dict(mu_strategy=3), "IPOPT option mu_strategy = 3: type mismatch, it must be a string"),
+    (dict(tol="x"), "IPOPT option tol = 'x': type mismatch, it must be a number"),
+    (dict(step_options={"mu_init": [1]}), "step option mu_init = [1] must be a number"),
+    (dict(terms=[]), "terms = [] must be hashable"),
+])
+def test_bad_ipopt_options_are_one_line_value_errors_naming_them(options, words):
+    """``max_iter=[1]`` had gone into the cached model's key and raised ``TypeError:
+    unhashable type: 'list'``, naming nothing; every bad value is now a one-line ValueError
+    that names the option and says what it must be."""
+    for method in ("auto", "profile", "meniscus"):
+        with pytest.raises(ValueError) as caught:
+            xec_nlp.solve_xec(1.5, 1.9, n=24, method=method, **options)
+        message = str(caught.value)
+        assert words in message and "\n" not in message, message
+    if "step_options" not in options and "terms" not in options:
+        with pytest.raises(ValueError, match=re_escape(words)):
+            xec_nlp.TEAModel(**options)
+
+
+def test_good_ipopt_options_still_reach_the_model():
+    """Numbers, strings, NumPy scalars and a step_options dict pass the checks and are the
+    cached model's own options (one model per set of options)."""
+    import numpy as np
+    from xec_nlp.solve.api import cached_xec_model
+    sol = xec_nlp.solve_xec(1.5, 1.9, n=24, method="profile", tol=np.float64(1e-9),
+                            max_iter=np.int64(500), mu_strategy="monotone",
+                            step_options={"mu_init": 1e-11})
+    assert sol.success
+    model = cached_xec_model(24, tol=np.float64(1e-9), max_iter=np.int64(500),
+                             mu_strategy="monotone", step_options={"mu_init": 1e-11})
+    assert model.options == {"tol": 1e-9, "max_iter": 500, "mu_strategy": "monotone"}
+    assert model.step_options["mu_init"] == 1e-11
+    assert cached_xec_model(24, tol=1e-9, max_iter=500, mu_strategy="monotone",
+                            step_options={"mu_init": 1e-11}) is model
+
+
+def test_solve_tea_checks_its_inputs_by_name():
+    """The fast path of solve_tea still refuses bad input with the parameter's name and range."""
+    for args, words in (((0.0, 1.0), "rigidity k = 0.0 must be > 0 (valid range 0 < k < inf)"),
+                        ((1.0, -1.0), "adhesion w = -1.0 must be > 0"),
+                        ((1.0, 1.0, 0.0), "surface tension s = 0.0 must be > 0"),
+                        ((True, 1.0), "k must be a real number"),
+                        ((1.0, "1"), "w must be a real number"),
+                        ((math.nan, 1.0), "k is NaN")):
+        with pytest.raises(ValueError, match=re_escape(words)):
+            xec_nlp.solve_tea(*args)
+    for n_profile in (1, 10.5, True, "200", 10**6):
+        with pytest.raises(ValueError, match="n_profile = .* must be a whole number in 2 .. 10000"):
+            xec_nlp.solve_tea(1.0, 1.9, n_profile=n_profile)
+    with pytest.raises(ValueError, match=r"elastic = \[\] must be 'hertz', 'sneddon'"):
+        xec_nlp.solve_tea(1.0, 1.9, elastic=[])
+    assert xec_nlp.solve_tea(1.0, 1.9, n_profile=50.0).profile.shape == (51, 2)
+
+
+def re_escape(text):
+    import re
+    return re.escape(text)

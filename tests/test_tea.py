@@ -124,3 +124,72 @@ def test_manifold_bracket_and_method_choice():
     assert held.h == pytest.approx(1.2) and held.energy > xec_nlp.solve_tea(1.0, 1.9).energy
     with pytest.raises(ValueError, match="method"):
         xec_nlp.TEAModel(method="newton")
+
+
+def decimal_root(k, w, s, flat):
+    """The TEA root by bisection in 60-digit decimal arithmetic: in log u = log(8 - h^3),
+    or in log h for a flattened cap (``flat``); the floats' exact values."""
+    from decimal import Decimal as D, getcontext
+    getcontext().prec = 60
+    pi = D("3.14159265358979323846264338327950288419716939937510582097494")
+    k, w, s = D(k), D(w), D(s)
+
+    def F(h):             # F(h) = pi (w - 2s) + 3 pi s h^3 / (h^3 + 4) - k/6 A^(3/2)
+        h3 = h * h * h
+        A = (8 - h3) / (3 * h)
+        return pi * (w - 2 * s) + 3 * pi * s * h3 / (h3 + 4) - k / 6 * A * A.sqrt()
+
+    def F_of_u(u):
+        h = (8 - u) ** (D(1) / 3)
+        A = u / (3 * h)
+        return pi * w - pi * s * u / (12 - u) - k / 6 * A * A.sqrt()
+    if flat:              # F increases with h
+        lo, hi = (D(10) ** -40).ln(), D(2).ln()
+        f, sign = (lambda t: F(t.exp())), 1
+    else:                 # F decreases with u
+        lo, hi = (D(10) ** -400).ln(), (8 - D(10) ** -6).ln()
+        f, sign = (lambda t: F_of_u(t.exp())), -1
+    for _ in range(300):
+        mid = (lo + hi) / 2
+        if sign * f(mid) > 0:
+            hi = mid
+        else:
+            lo = mid
+    t = ((lo + hi) / 2).exp()
+    return float(t) if flat else float((8 - t) ** (D(1) / 3))
+
+
+@pytest.mark.parametrize("k, w, s, flat", [
+    (1e-4, 2.5, 1.0, True), (1e-12, 5.0, 2.0, True), (1e-8, 2.0, 1.0, True),
+    (3.0, 4.0, 1.0, True), (1e-6, 1.9999, 1.0, True), (1e-6, 1.95, 1.0, False),
+    (0.3, 1.0, 1.0, False), (1e5, 0.01, 1.0, False), (1e200, 1.95, 0.5, False),
+])
+def test_manifold_root_to_rounding(k, w, s, flat):
+    """The root against a 60-digit bisection, flattened caps (w near or above 2 s, where
+    TEA alone has an answer) included: solve_tea(1e-4, 2.5) had raised a TypeError (the
+    cube root of a negative 8 - u, a complex number), and near h = 0 the old F lost its
+    digits in w + s q.  The Newton iterations stay few."""
+    sol = xec_nlp.solve_tea(k, w, s)
+    assert sol.success and sol.energy < 0
+    assert sol.h == pytest.approx(decimal_root(k, w, s, flat), rel=5e-14)
+    assert sol.iterations <= (20 if flat else 10)
+    assert sum(sol.terms.values()) == pytest.approx(sol.energy, rel=1e-14)
+    assert sol.profile[0, 0] == pytest.approx(sol.a, rel=1e-12)   # the outline meets a
+
+
+def test_a_cap_flattened_past_floating_point_is_a_failure():
+    sol = xec_nlp.solve_tea(1e-250, 3.0, raise_on_failure=False)
+    assert not sol.success and sol.status == "NaN_in_result"
+    assert "beyond floating point" in sol.notes[-1]
+    with pytest.raises(xec_nlp.SolverError):
+        xec_nlp.solve_tea(1e-250, 3.0)
+
+
+def test_manifold_outline_is_the_cap_profile():
+    """The manifold's own outline (without np.linspace's overhead) is geometry.cap_profile's."""
+    from xec_nlp.solve.manifold import cap_outline
+    for k, w, n in ((0.1, 1.95, 200), (30.0, 0.5, 7), (1e4, 1.0, 1)):
+        sol = xec_nlp.solve_tea(k, w, n_profile=max(n, 2))
+        theta = geometry.macro_contact_angle(sol.h, sol.R)
+        assert np.array_equal(cap_outline(sol.h, sol.R, theta, n), geometry.cap_profile(sol.h, sol.R, n))
+        assert np.allclose(sol.profile, geometry.cap_profile(sol.h, sol.R, max(n, 2)), rtol=0, atol=1e-14)

@@ -17,6 +17,7 @@ from ..model.terms import HERTZ
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY, MIN_SEGMENTS
 from ..transcribe.profile import DEFAULT_CONTACT_POWER
 from .auto_model import AutoXECModel
+from .ipopt import check_option_value
 from .meniscus_model import MeniscusModel
 from .outcome import check_warm_start
 from .tea_model import TEAModel
@@ -25,37 +26,69 @@ from .xec_model import XECModel
 
 #: the transcriptions :func:`solve_xec` offers
 METHODS = ("auto", "profile", "meniscus")
+#: keyword arguments of the models that are not IPOPT options (the cached models' keys
+#: hold them too); ``step_options`` is a dict of IPOPT options
+MODEL_KEYWORDS = ("coarse_n", "start_n", "hessian", "terms", "elastic", "step_options", "split")
+
+
+class _Items(tuple):
+    """A dict's sorted items in a cache key (turned back into the dict for the model)."""
+
+
+def options_key(options: dict) -> tuple:
+    """``options`` as a cache key: its sorted items, each IPOPT option's value checked
+    (:func:`~xec_nlp.solve.ipopt.check_option_value`: a one-line ValueError naming it,
+    where the key's hashing had raised ``TypeError: unhashable type``), a dict of
+    ``step_options`` frozen, and a model keyword that cannot be a key refused by name."""
+    items = []
+    for name, value in sorted(options.items()):
+        if name == "step_options" and isinstance(value, dict):
+            value = _Items(sorted((key, check_option_value(key, v, "step option"))
+                                  for key, v in value.items()))
+        elif name not in MODEL_KEYWORDS:
+            value = check_option_value(name, value)     # (a NumPy scalar as a Python one)
+        try:
+            hash(value)
+        except TypeError:
+            raise ValueError(f"{name} = {value!r:.60} must be hashable (a tuple, not a list): "
+                             "the models are cached by their options") from None
+        items.append((name, value))
+    return tuple(items)
+
+
+def _options(items) -> dict:
+    """The options of a key of :func:`options_key`."""
+    return {name: dict(value) if isinstance(value, _Items) else value for name, value in items}
 
 
 @functools.lru_cache(maxsize=8)
 def _cached_auto(n, contact_power, options_items, thread):
-    return AutoXECModel(n=n, contact_power=contact_power, **dict(options_items))
+    return AutoXECModel(n=n, contact_power=contact_power, **_options(options_items))
 
 
 def cached_auto_model(n=200, contact_power=DEFAULT_CONTACT_POWER, **options) -> AutoXECModel:
     """The model ``solve_xec(method="auto")`` and the continuation use (one per thread)."""
     return _cached_auto(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY),
-                        float(contact_power), tuple(sorted(options.items())),
-                        threading.get_ident())
+                        float(contact_power), options_key(options), threading.get_ident())
 
 
 @functools.lru_cache(maxsize=8)
 def _cached_meniscus(n, options_items, thread):
-    return MeniscusModel(n=n, **dict(options_items))
+    return MeniscusModel(n=n, **_options(options_items))
 
 
 def cached_meniscus_model(n=100, **options) -> MeniscusModel:
     """The meniscus model ``solve_xec(method="meniscus")`` uses (one per thread, as
     :func:`cached_xec_model`)."""
     return _cached_meniscus(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY),
-                            tuple(sorted(options.items())), threading.get_ident())
+                            options_key(options), threading.get_ident())
 
 
 # Cached per thread too: CasADi's solver objects must not run in two threads
 # at once (a Dask worker runs tasks on several threads of one process).
 @functools.lru_cache(maxsize=16)
 def _cached_xec(n, grading, contact_power, options_items, thread):
-    return XECModel(n=n, grading=grading, contact_power=contact_power, **dict(options_items))
+    return XECModel(n=n, grading=grading, contact_power=contact_power, **_options(options_items))
 
 
 @functools.lru_cache(maxsize=8)
@@ -68,13 +101,21 @@ def cached_xec_model(n=200, grading=0.0, contact_power=DEFAULT_CONTACT_POWER,
     """The XEC model :func:`solve_xec` uses for this mesh and these options
     (built once per thread and reused)."""
     return _cached_xec(whole_number("n", n, MIN_SEGMENTS, MAX_SEGMENTS, MAX_SEGMENTS_WHY), float(grading),
-                       float(contact_power),
-                       tuple(sorted(options.items())), threading.get_ident())
+                       float(contact_power), options_key(options), threading.get_ident())
 
 
 def cached_tea_model(n_profile=200, elastic=None) -> "TEAModel":
     """The TEA model :func:`solve_tea` uses (built once per thread and reused)."""
-    return _cached_tea(whole_number("n_profile", n_profile, 2, MAX_SEGMENTS, MAX_SEGMENTS_WHY), _law(elastic), threading.get_ident())
+    if type(n_profile) is not int or not 2 <= n_profile <= MAX_SEGMENTS:   # (an int: checked)
+        n_profile = whole_number("n_profile", n_profile, 2, MAX_SEGMENTS, MAX_SEGMENTS_WHY)
+    law = _law(elastic)
+    if law is not None:
+        try:
+            hash(law)
+        except TypeError:
+            raise ValueError(f"elastic = {elastic!r:.60} must be 'hertz', 'sneddon' or a "
+                             "hashable callable (the models are cached by it)") from None
+    return _cached_tea(n_profile, law, threading.get_ident())
 
 
 def _law(elastic):

@@ -10,6 +10,7 @@ start strategies (:mod:`xec_nlp.solve.xec_model`).
 from __future__ import annotations
 
 import functools
+import math
 import threading
 
 import casadi as ca
@@ -65,26 +66,117 @@ def one_solve_at_a_time(solve):
     (:func:`xec_nlp.solve.api.cached_xec_model`) still run in parallel."""
     @functools.wraps(solve)
     def serialised(self, *args, **kwargs):
-        with self.__dict__.setdefault("_solve_lock", threading.RLock()):
+        lock = self.__dict__.get("_solve_lock")
+        if lock is None:                 # (not a new RLock on every call: setdefault's was)
+            lock = self.__dict__.setdefault("_solve_lock", threading.RLock())
+        with lock:
             return solve(self, *args, **kwargs)
     return serialised
 
 
+#: where IPOPT's options are listed
+OPTIONS_URL = "https://coin-or.github.io/Ipopt/OPTIONS.html"
+#: IPOPT's integer options are C ints
+MAX_INT_OPTION = 2**31 - 1
+
+
+def check_option_value(key, value, what: str = "IPOPT option"):
+    """``value`` as IPOPT takes it (a str, an int or a float; NumPy scalars become those),
+    else a one-line ValueError naming ``key`` and what its value must be.  Cheap (no
+    ``nlpsol``): :func:`xec_nlp.solve.api.solve_xec` calls it on every call, before its
+    options go into a cache key."""
+    if not isinstance(key, str):
+        raise ValueError(f"{what} name {key!r} must be a string")
+    if isinstance(value, np.generic) and not isinstance(value, np.bool_):
+        value = value.item()
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float)):
+        raise ValueError(f"{what} {key} = {value!r:.60} must be a number or a string (IPOPT's "
+                         "options are integers, reals and strings, its yes/no ones 'yes' or "
+                         f"'no': {OPTIONS_URL})")
+    if isinstance(value, int) and not -MAX_INT_OPTION <= value <= MAX_INT_OPTION:
+        raise ValueError(f"{what} {key} = {value} must lie within +-{MAX_INT_OPTION} (IPOPT's "
+                         "integers are 32-bit; give a large real one as a float, 1e20)")
+    if isinstance(value, float) and math.isnan(value):
+        raise ValueError(f"{what} {key} = nan must be a number, not NaN")
+    return value
+
+
 def check_options(user: dict, what: str = "IPOPT option") -> None:
     """ValueError naming the first of ``user``'s IPOPT options that IPOPT refuses (an
-    unknown name, a value of the wrong type or outside its range), found by building a
-    one-variable ``nlpsol`` with each (a millisecond each; CasADi would only say so when
-    the model's own solver is built, as a RuntimeError)."""
-    x = ca.SX.sym("x")
+    unknown name, a value of the wrong type or outside its range), with what it must be
+    (IPOPT's range or settings of that option), found by building a one-variable
+    ``nlpsol`` with each (a millisecond each; CasADi would only say so when the model's
+    own solver is built, as a RuntimeError)."""
     for key, value in merged_options({}, user).items():
+        value = check_option_value(key, value, what)
         try:
-            ca.nlpsol("xec_nlp_option_check", "ipopt", {"x": x, "f": x * x},
-                      {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", key: value}})
+            _probe(key, value)
         except RuntimeError as err:
-            lines = [line.split(": ", 1)[-1] for line in str(err).splitlines() if line.strip()]
-            reason = lines[-1] if lines else "refused"
-            raise ValueError(f"{what} {key} = {value!r}: {reason} (IPOPT's options: "
-                             "https://coin-or.github.io/Ipopt/OPTIONS.html)") from None
+            raise ValueError(f"{what} {key} = {value!r}: {_refusal(key, value, str(err))} "
+                             f"(IPOPT's options: {OPTIONS_URL})") from None
+
+
+def _probe(key, value):
+    x = ca.SX.sym("x")
+    ca.nlpsol("xec_nlp_option_check", "ipopt", {"x": x, "f": x * x},
+              {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", key: value}})
+
+
+def _refusal(key, value, error: str) -> str:
+    """What IPOPT's refusal of ``key = value`` means, in a line: an unknown name, the wrong
+    type, or the range / settings IPOPT prints for the option (read by probing it again
+    with the process's standard output captured)."""
+    if "type mismatch" in error:
+        return ("type mismatch, it must be a number" if isinstance(value, str)
+                else "type mismatch, it must be a string (one of the option's settings)")
+    if "No such IPOPT option" in error:
+        return f"No such IPOPT option: {key}"
+    doc = _printed_by(lambda: _probe(key, value))
+    lines = [line.strip() for line in doc.splitlines() if line.strip()]
+    settings = []
+    if "Valid Settings:" in lines:
+        for line in lines[lines.index("Valid Settings:") + 1:]:
+            if line.startswith("Default:"):
+                break
+            settings.append(line.split(" ", 1)[0])
+    if settings:
+        return "must be one of " + ", ".join(repr(v) for v in settings)
+    for line in lines:
+        if "<" in line and "(" in line:        # IPOPT's "0 < (1e-08) <= +inf"
+            low, _, high = line.partition(")")
+            low, default = low.split("(")
+            return f"must lie in {low.strip()} {key} {high.strip()} (IPOPT's default {default})"
+    lines = [line.split(": ", 1)[-1] for line in error.splitlines() if line.strip()]
+    return lines[-1] if lines else "refused"
+
+
+def _printed_by(func) -> str:
+    """What ``func`` prints, ``func``'s exceptions swallowed: through Python's ``sys.stdout``
+    (where CasADi sends IPOPT's messages) and to file descriptor 1 (where a C library
+    prints)."""
+    import contextlib
+    import io
+    import os
+    import sys
+    import tempfile
+    sys.stdout.flush()
+    text = io.StringIO()
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        saved = os.dup(1)
+        try:
+            os.dup2(tmp.fileno(), 1)
+            with contextlib.redirect_stdout(text):
+                try:
+                    func()
+                except Exception:       # noqa: BLE001  (the refusal itself)
+                    pass
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+        tmp.seek(0)
+        return text.getvalue() + tmp.read().decode(errors="replace")
 
 
 def merged_options(base: dict, user: dict) -> dict:
