@@ -71,10 +71,12 @@ def _fit_parser():
 def _recording_options(p):
     """The options of microscope files, stacks and videos: which scene, channel, plane, frames."""
     g = p.add_argument_group("microscope files, stacks and videos")
-    g.add_argument("--scene", metavar="NAME|INDEX",
-                   help="scene (position) of a microscope file to fit (default: the first)")
-    g.add_argument("--channel", metavar="NAME|INDEX",
-                   help="channel of a microscope file to fit (needed when it has several)")
+    g.add_argument("--scene", metavar="SCENE",
+                   help="scene (position) of a microscope file to fit, by name or index from 0 "
+                        "(default: the first)")
+    g.add_argument("--channel", metavar="CHANNEL",
+                   help="channel of a microscope file to fit, by name or index from 0 (needed "
+                        "when it has several)")
     g.add_argument("--z", type=int, metavar="INDEX",
                    help="Z plane of a microscope file with both Z planes and time points")
     g.add_argument("--frames", metavar="START:STOP:STEP",
