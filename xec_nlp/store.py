@@ -16,8 +16,8 @@ reopening with ``resume=True`` keeps the longest consistent prefix: the index's
 whole rows (a torn last row is dropped; an empty or lost index has none) whose
 profiles are whole in the data file, in the order written, and cuts off
 everything after them (a profile written but not indexed, index rows whose data
-were lost).  The profiles dropped are in :attr:`ProfileStore.dropped`; the caller
-writes them again.  What no crash of this writer can leave (an index with another
+were lost).  :attr:`ProfileStore.dropped` counts the index rows dropped; the
+caller writes their profiles again.  What no crash of this writer can leave (an index with another
 header, not UTF-8 text, a damaged row before the last, offsets that do not follow
 one another) is refused with an :class:`~xec_nlp.records.OutputError` naming the
 file, and nothing is changed.  :func:`load_profiles` reads everything back in one

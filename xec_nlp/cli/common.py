@@ -173,3 +173,17 @@ def command(prog):
                 return EXIT_FAILED
         return run
     return wrap
+
+
+@contextlib.contextmanager
+def output_errors(out):
+    """An OSError while the outputs are written (a full disk, a file made read-only, a
+    folder removed) as an OutputError naming the file: one line, exit 2."""
+    try:
+        yield
+    except BrokenPipeError:
+        raise                             # stderr's reader went away: the command's own case
+    except OSError as err:
+        where = f" {err.filename}" if err.filename else f" in {out}"
+        raise OutputError(f"cannot write{where}: {err.strerror or err}; what was written is "
+                          "whole (--resume continues once the cause is fixed)") from None

@@ -9,7 +9,6 @@ from what was written (:func:`make_figures`).
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import math
 import os
@@ -17,9 +16,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from ..analyse.continuation import VARIABLES, continuation, point_params
+from ..analyse.continuation import continuation, point_params
 from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
 from ..model.solution import ROW_FIELDS, SI_FIELDS
 from ..progress import progress
@@ -32,10 +29,9 @@ from ..records import (FolderLock, OutputError, Table, check_folder, compare_man
 from ..store import ProfileStore, profile_key, scan
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from .common import (EXIT_FAILED, EXIT_OK, Interrupted, command, finite, interruptible,
-                     physical_scale, rigidity_from_young, usage_error)
+                     output_errors, physical_scale, usage_error)
 from .sweep_figures import make_figures
-from .sweep_options import (FIXED_DEFAULTS, PROG, RANGE_DEFAULTS, RUN_FIELDS, SPLIT, SWEPT, _flags,
-                            parser)
+from .sweep_options import PROG, RUN_FIELDS, SPLIT, SWEPT, _flags, _physical_values, _values, parser
 
 @dataclass
 class Plan:
@@ -92,87 +88,6 @@ class Plan:
             out["--R0"], out["--gamma"] = rounded(self.scale)
         out.update({f"{name} values": rounded(vals) for name, vals in self.values.items()})
         return out
-
-
-def _spaced(name, lo, hi, count):
-    lo = finite(f"--{name}min", lo, low=0 if VARIABLES[name] else None)
-    hi = finite(f"--{name}max", hi, low=lo)
-    if count < 1:
-        raise ValueError(f"--n{name} = {count} must be >= 1")
-    return list(np.geomspace(lo, hi, count) if VARIABLES[name] else np.linspace(lo, hi, count))
-
-
-def _values(args, name, varied, physical):
-    """The values of one parameter from its list, its range or its SI options."""
-    listed = getattr(args, name)
-    lo, hi, count = (getattr(args, f"{name}min"), getattr(args, f"{name}max"),
-                     getattr(args, f"n{name}"))
-    ranged = any(v is not None for v in (lo, hi, count))
-    flags = _flags(name)
-    given = [flags[0]] if listed is not None else []
-    given += ["/".join(flags[1:])] if ranged and name not in physical else []
-    given += list(physical.get(name, {}))
-    if len(given) > 1:
-        raise ValueError(f"{' and '.join(given)} both set {name}: give one")
-    if name in physical:
-        return next(iter(physical[name].values()))
-    if listed is not None:
-        return [float(v) for v in listed]
-    if ranged or varied:
-        d_lo, d_hi, d_count = RANGE_DEFAULTS[name]
-        return _spaced(name, d_lo if lo is None else lo, d_hi if hi is None else hi,
-                       d_count if count is None else count)
-    if name in FIXED_DEFAULTS:
-        return [FIXED_DEFAULTS[name]]
-    if name == "k":
-        raise ValueError("k is not varied: give its value(s) by --k (or --K [Pa] with --R0 --gamma)")
-    return None
-
-
-def _physical_values(args, scale):
-    """Dimensionless values of k, w, b from the SI options: ``{name: {option: values}}``."""
-    out = {}
-    if scale is None:
-        return out
-    R0, gamma = scale
-    nk = args.nk if args.nk is not None else RANGE_DEFAULTS["k"][2]
-    sources = {"k": [], "w": [], "b": [], "s_gel": [], "w_gel": [], "s_gf": []}
-    for option, dest, name in (("--gamma-gel", "gamma_gel", "s_gel"), ("--W-gel", "W_gel", "w_gel"),
-                               ("--gamma-gf", "gamma_gf", "s_gf")):
-        if getattr(args, dest) is not None:
-            sources[name].append((option, [finite(option, v, low=0, low_open=name != "s_gf",
-                                                  unit=" N/m") / gamma
-                                           for v in getattr(args, dest)]))
-    if args.K is not None:
-        sources["k"].append(("--K", [finite("--K", K, low=0, unit=" Pa") for K in args.K]))
-    if args.K_range is not None:
-        lo, hi = (finite("--K-range", K, low=0, unit=" Pa") for K in args.K_range)
-        sources["k"].append(("--K-range", _spaced("k", lo, hi, nk) if lo < hi else
-                             _raise(f"--K-range {lo:g} {hi:g}: need KMIN < KMAX [Pa]")))
-    if args.E is not None:
-        sources["k"].append(("--E", [rigidity_from_young(E, args.nu) for E in args.E]))
-    if args.E_range is not None:
-        lo, hi = (rigidity_from_young(E, args.nu, "--E-range") for E in args.E_range)
-        sources["k"].append(("--E-range", _spaced("k", lo, hi, nk) if lo < hi else
-                             _raise("--E-range: need EMIN < EMAX [Pa]")))
-    if args.W is not None:
-        sources["w"].append(("--W", [finite("--W", W, low=0, high=2 * gamma, unit=" N/m") / gamma
-                                     for W in args.W]))
-    if args.B is not None:
-        sources["b"].append(("--B", [finite("--B", B, low=0, low_open=False, unit=" Pa")
-                                     for B in args.B]))
-    to_dimless = {"k": R0 / gamma, "b": R0 / gamma}     # the tensions are converted above
-    for name, found in sources.items():
-        if len(found) > 1:
-            raise ValueError(f"{' and '.join(o for o, _ in found)} both set {name}: give one")
-        if found:
-            option, values = found[0]
-            out[name] = {option: [v * to_dimless.get(name, 1.0) for v in values]}
-    return out
-
-
-def _raise(message):
-    raise ValueError(message)
 
 
 def plan(args) -> Plan:
@@ -307,8 +222,8 @@ def _consistent(csv_path, rows, index, whole, keys):
 class _Repair:
     """What ``--resume`` found and kept (for its note on stderr)."""
 
-    def __init__(self, rows, kept, table_dropped, store_dropped):
-        self.rows, self.kept = rows, kept
+    def __init__(self, kept, table_dropped, store_dropped):
+        self.kept = kept
         self.table_dropped, self.store_dropped = table_dropped, store_dropped
 
     def note(self) -> str | None:
@@ -400,7 +315,7 @@ def open_outputs(pl: Plan, out, resume):
         raise
     if read_manifest(out) is None:
         write_manifest(out, options)
-    return table, store, done, _Repair(len(rows), keep, table.dropped, store.dropped)
+    return table, store, done, _Repair(keep, table.dropped, store.dropped)
 
 
 def xec_solver(pl: Plan):
@@ -410,26 +325,12 @@ def xec_solver(pl: Plan):
     return (AutoXECModel if pl.method == "auto" else XECModel)(n=pl.n, elastic=pl.elastic)
 
 
-@contextlib.contextmanager
-def _writing(out):
-    """An OSError while the outputs are written (a full disk, a file made read-only, a
-    folder removed) as an OutputError naming the file: one line, exit 2."""
-    try:
-        yield
-    except BrokenPipeError:
-        raise                             # stderr's reader went away: the command's own case
-    except OSError as err:
-        where = f" {err.filename}" if err.filename else f" in {out}"
-        raise OutputError(f"cannot write{where}: {err.strerror or err}; what was written is "
-                          "whole (--resume continues once the cause is fixed)") from None
-
-
 def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambda: False) -> dict:
     """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...,
     "written": ...}``.  One run at a time per folder (:class:`~xec_nlp.records.FolderLock`);
     ``stop()`` true after a point: :class:`~xec_nlp.cli.common.Interrupted`."""
     out = check_folder(out)
-    with FolderLock(out, PROG), _writing(out):
+    with FolderLock(out, PROG), output_errors(out):
         table, store, done, repair = open_outputs(pl, out, resume)
         note = repair.note() if repair is not None else None
         if note:

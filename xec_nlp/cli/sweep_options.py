@@ -1,13 +1,16 @@
 """The options of ``xec-sweep``: what each parameter is called, its defaults, the parser.
 
-Room: *CLI*.  :mod:`xec_nlp.cli.sweep` turns the parsed options into a plan and runs it.
+Room: *CLI*.  :func:`_values` and :func:`_physical_values` read a parameter's values off
+the parsed options; :mod:`xec_nlp.cli.sweep` checks them into a plan and runs it.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..analyse.continuation import VARIABLES
 from ..model.params import DEFAULT_B_OVER_K
-from .common import Parser, add_solver_options, add_physical_options
+from .common import Parser, add_physical_options, add_solver_options, finite, rigidity_from_young
 
 PROG = "xec-sweep"
 DESCRIPTION = (
@@ -105,3 +108,84 @@ def parser():
     g.add_argument("--no-figures", action="store_true", help="write no PNG")
     g.add_argument("--quiet", action="store_true", help="no line per point on stderr")
     return p
+
+
+def _spaced(name, lo, hi, count):
+    lo = finite(f"--{name}min", lo, low=0 if VARIABLES[name] else None)
+    hi = finite(f"--{name}max", hi, low=lo)
+    if count < 1:
+        raise ValueError(f"--n{name} = {count} must be >= 1")
+    return list(np.geomspace(lo, hi, count) if VARIABLES[name] else np.linspace(lo, hi, count))
+
+
+def _values(args, name, varied, physical):
+    """The values of one parameter from its list, its range or its SI options."""
+    listed = getattr(args, name)
+    lo, hi, count = (getattr(args, f"{name}min"), getattr(args, f"{name}max"),
+                     getattr(args, f"n{name}"))
+    ranged = any(v is not None for v in (lo, hi, count))
+    flags = _flags(name)
+    given = [flags[0]] if listed is not None else []
+    given += ["/".join(flags[1:])] if ranged and name not in physical else []
+    given += list(physical.get(name, {}))
+    if len(given) > 1:
+        raise ValueError(f"{' and '.join(given)} both set {name}: give one")
+    if name in physical:
+        return next(iter(physical[name].values()))
+    if listed is not None:
+        return [float(v) for v in listed]
+    if ranged or varied:
+        d_lo, d_hi, d_count = RANGE_DEFAULTS[name]
+        return _spaced(name, d_lo if lo is None else lo, d_hi if hi is None else hi,
+                       d_count if count is None else count)
+    if name in FIXED_DEFAULTS:
+        return [FIXED_DEFAULTS[name]]
+    if name == "k":
+        raise ValueError("k is not varied: give its value(s) by --k (or --K [Pa] with --R0 --gamma)")
+    return None
+
+
+def _physical_values(args, scale):
+    """Dimensionless values of k, w, b from the SI options: ``{name: {option: values}}``."""
+    out = {}
+    if scale is None:
+        return out
+    R0, gamma = scale
+    nk = args.nk if args.nk is not None else RANGE_DEFAULTS["k"][2]
+    sources = {"k": [], "w": [], "b": [], "s_gel": [], "w_gel": [], "s_gf": []}
+    for option, dest, name in (("--gamma-gel", "gamma_gel", "s_gel"), ("--W-gel", "W_gel", "w_gel"),
+                               ("--gamma-gf", "gamma_gf", "s_gf")):
+        if getattr(args, dest) is not None:
+            sources[name].append((option, [finite(option, v, low=0, low_open=name != "s_gf",
+                                                  unit=" N/m") / gamma
+                                           for v in getattr(args, dest)]))
+    if args.K is not None:
+        sources["k"].append(("--K", [finite("--K", K, low=0, unit=" Pa") for K in args.K]))
+    if args.K_range is not None:
+        lo, hi = (finite("--K-range", K, low=0, unit=" Pa") for K in args.K_range)
+        sources["k"].append(("--K-range", _spaced("k", lo, hi, nk) if lo < hi else
+                             _raise(f"--K-range {lo:g} {hi:g}: need KMIN < KMAX [Pa]")))
+    if args.E is not None:
+        sources["k"].append(("--E", [rigidity_from_young(E, args.nu) for E in args.E]))
+    if args.E_range is not None:
+        lo, hi = (rigidity_from_young(E, args.nu, "--E-range") for E in args.E_range)
+        sources["k"].append(("--E-range", _spaced("k", lo, hi, nk) if lo < hi else
+                             _raise("--E-range: need EMIN < EMAX [Pa]")))
+    if args.W is not None:
+        sources["w"].append(("--W", [finite("--W", W, low=0, high=2 * gamma, unit=" N/m") / gamma
+                                     for W in args.W]))
+    if args.B is not None:
+        sources["b"].append(("--B", [finite("--B", B, low=0, low_open=False, unit=" Pa")
+                                     for B in args.B]))
+    to_dimless = {"k": R0 / gamma, "b": R0 / gamma}     # the tensions are converted above
+    for name, found in sources.items():
+        if len(found) > 1:
+            raise ValueError(f"{' and '.join(o for o, _ in found)} both set {name}: give one")
+        if found:
+            option, values = found[0]
+            out[name] = {option: [v * to_dimless.get(name, 1.0) for v in values]}
+    return out
+
+
+def _raise(message):
+    raise ValueError(message)
