@@ -120,6 +120,27 @@ def test_a_file_of_several_channels_is_refused_without_channel_and_read_with_it(
             open_recording(path, channel=0, scene=3)
 
 
+def test_a_scene_is_picked_by_index_or_name(tmp_path):
+    _bioio()
+    from bioio.writers import OmeTiffWriter
+    from bioio_base.types import PhysicalPixelSizes
+    left, right = np.zeros((2, 1, 1, 32, 48), np.uint8), np.full((3, 1, 1, 32, 48), 9, np.uint8)
+    path = str(tmp_path / "scenes.ome.tiff")
+    OmeTiffWriter.save([left, right], path, dim_order=["TCZYX", "TCZYX"],
+                       image_name=["left", "right"],
+                       physical_pixel_sizes=[PhysicalPixelSizes(1, 0.2, 0.2),
+                                             PhysicalPixelSizes(1, 0.4, 0.4)])
+    first = open_recording(path)
+    assert (first.scene, first.frames, first.pixel_size_m) == ("Image:0", 2, pytest.approx(0.2e-6))
+    for scene in (1, "1", "Image:1", "right"):
+        rec = open_recording(path, scene=scene)
+        assert (rec.scene, rec.frames, rec.source, int(rec.frame(2).max())) == \
+            ("Image:1", 3, "bioio:OME-TIFF", 9)
+        assert rec.pixel_size_m == pytest.approx(0.4e-6)
+    with pytest.raises(ValueError, match=r"no scene 'XY03': its scenes are 0: Image:0, 1: Image:1"):
+        open_recording(path, scene="XY03")
+
+
 def test_an_ambiguous_file_is_refused_saying_how_to_choose(tmp_path):
     """Z planes and time points: refused without --z, which picks the plane; no X and Y
     axes: refused."""

@@ -258,23 +258,27 @@ def _listed(names):
 
 def _in(unit, to, default):
     """Metres (``to='m'``) or seconds per ``unit`` (a pint unit or OME's name), or ``default``."""
-    if unit is None:
-        return default
-    if hasattr(unit, "_REGISTRY"):
+    if hasattr(unit, "_REGISTRY"):         # pint's
         try:
             return float((1 * unit).to(to).magnitude)
         except Exception:                  # a unit that is no length or time
             return default
-    name = str(getattr(unit, "value", unit)).strip().lower()
+    name = str(getattr(unit, "value", unit)).strip().lower()          # None: the default
     return (UNITS_M if to == "m" else TIME_S).get(name, default)
+
+
+def _ome_images(img):
+    """The OME metadata's images (one a scene), or none."""
+    try:
+        return list(img.ome_metadata.images)
+    except Exception:                      # a reader without OME metadata
+        return []
 
 
 def _bioio_ome(img):
     """The OME metadata's pixels of the current scene, or None."""
-    try:
-        return img.ome_metadata.images[img.current_scene_index].pixels
-    except Exception:                      # a reader without OME metadata
-        return None
+    images = _ome_images(img)
+    return images[img.current_scene_index].pixels if images else None
 
 
 def _bioio_times(img, frames, c, z):
@@ -305,8 +309,10 @@ def _open_bioio(path, scene, channel, z):
         plugin = MICROSCOPE_PLUGINS.get(os.path.splitext(path.rstrip("/\\"))[1].lower())
         hint = f" (its reader plugin: pip install {plugin})" if plugin else ""
         raise ValueError(f"cannot read {path} with bioio: {_line(err)}{hint}") from None
-    if scene is not None:
-        img.set_scene(_pick(scene, scenes, "scene", path, "--scene"))
+    if scene is not None:           # bioio's scene id, its index, or the OME name of the image
+        named = [str(i.name) for i in _ome_images(img)]
+        pick = named.index(str(scene)) if str(scene) in named and str(scene) not in scenes else None
+        img.set_scene(pick if pick is not None else _pick(scene, scenes, "scene", path, "--scene"))
     native = "".join(img.reader.dims.order)
     if "X" not in native or "Y" not in native:
         raise ValueError(f"{path} (scene {img.current_scene}): its axes {native} have no X and Y "
