@@ -20,6 +20,7 @@ from xec_nlp.measure.read.files import open_recording
 from xec_nlp.testing import synthetic as syn
 
 pytest.importorskip("skimage")
+pytestmark = pytest.mark.filterwarnings("ignore:As of version 0.4.0, the parser argument")  # bioio-ome-tiff's
 PX, R0, K, W = 0.25, 10.0, 2.0, 1.7          # um per pixel, um, the sphere's k and w
 
 
