@@ -265,3 +265,20 @@ def test_frames_are_a_slice_and_a_bad_one_is_refused(tmp_path, capsys):
         cli_fit.main([str(image), "--pixel-size", "0.2", "--frames", "1:x",
                       "--out", str(tmp_path / "out")])
     assert "--frames '1:x': give start:stop:step" in capsys.readouterr().err
+
+
+def test_bioio_and_ffmpeg_are_imported_only_for_their_files(tmp_path):
+    """A TIFF stack and a PNG are read as before, without importing bioio or imageio-ffmpeg."""
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np, tifffile, skimage.io\n"
+            "from xec_nlp.cli import fit\n"
+            "from xec_nlp.measure.read.files import open_recording\n"
+            f"tifffile.imwrite({str(tmp_path / 'a.tif')!r}, np.zeros((2, 8, 8), np.uint8))\n"
+            f"skimage.io.imsave({str(tmp_path / 'a.png')!r}, np.zeros((8, 8), np.uint8), check_contrast=False)\n"
+            f"assert open_recording({str(tmp_path / 'a.tif')!r}).frames == 2\n"
+            f"assert open_recording({str(tmp_path / 'a.png')!r}).frames == 1\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('bioio', 'imageio_ffmpeg', 'av')))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
