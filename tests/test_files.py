@@ -279,6 +279,7 @@ def test_bioio_and_ffmpeg_are_imported_only_for_their_files(tmp_path):
             f"assert open_recording({str(tmp_path / 'a.tif')!r}).frames == 2\n"
             f"assert open_recording({str(tmp_path / 'a.png')!r}).frames == 1\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('bioio', 'imageio_ffmpeg', 'av')))\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                          check=False)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"
