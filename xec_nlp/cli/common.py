@@ -99,10 +99,11 @@ def physical_scale(args):
     """``(R0, gamma)`` from the SI options, or ``None`` when none is given."""
     si = [args.W, args.K, args.E, args.B] + [getattr(args, name, None) for name in
                                               ("K_range", "E_range", "gamma_gel", "W_gel",
-                                               "gamma_gf")]
+                                               "gamma_gf", "density_difference")]
     if args.R0 is None and args.gamma is None:
         if any(v is not None for v in si):
-            raise ValueError("SI options (--W --K --E --B ...) need --R0 [m] and --gamma [N/m]")
+            raise ValueError("SI options (--W --K --E --B --density-difference ...) need --R0 [m] "
+                             "and --gamma [N/m]")
         return None
     if args.R0 is None or args.gamma is None:
         raise ValueError("physical units need both --R0 [m] and --gamma [N/m]")

@@ -11,7 +11,7 @@ import math
 import os
 import sys
 
-from ..model.params import DEFAULT_B_OVER_K, Params, b_over_k_from_poisson
+from ..model.params import DEFAULT_B_OVER_K, STANDARD_GRAVITY, Params, b_over_k_from_poisson
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from .common import (EXIT_FAILED, EXIT_OK, Parser, add_solver_options, add_physical_options,
                      command, finite, physical_scale, rigidity_from_young, usage_error)
@@ -36,6 +36,7 @@ QUANTITIES = (
     ("bulk", "bulk energy", "gamma R0^2", "bulk_J", "J"),
     ("surface", "surface energy", "gamma R0^2", "surface_J", "J"),
     ("adhesion", "adhesion energy", "gamma R0^2", "adhesion_J", "J"),
+    ("gravity", "gravity energy Bo int z dV", "gamma R0^2", "gravity_J", "J"),
     ("energy", "total energy U", "gamma R0^2", "energy_J", "J"),
     ("contact_angle_macro", "contact angle, cap", "deg", None, None),
     ("contact_angle_micro", "contact angle, free surface", "deg", None, None),
@@ -70,6 +71,14 @@ def parser():
     g.add_argument("--gamma-gf", type=float, metavar="N_PER_M",
                    help="gel-fluid interfacial tension [N/m]")
     add_physical_options(p, many=False)
+    g = p.add_argument_group("gravity (default none: Bo = 0, right for microspheres)")
+    g.add_argument("--bond", type=float, help="Bond number Bo = drho g R0^2 / gamma of the sphere "
+                                              "(negative: hanging under the glass)")
+    g.add_argument("--bond-fluid", type=float, help="Bond number of the expelled fluid (default "
+                                                    "--bond)")
+    g.add_argument("--density-difference", type=float, metavar="KG_PER_M3",
+                   help="density of the sphere less its surroundings' [kg/m^3], with --R0 and "
+                        "--gamma (sets --bond)")
     g = p.add_argument_group("output")
     g.add_argument("--json", action="store_true", help="print JSON (parameters, solution, SI, "
                                                        "profile) instead of the table")
@@ -142,7 +151,29 @@ def resolve(args):
         if dropped:
             raise ValueError(f"{' and '.join(dropped)}: the TEA model has no foot (no bulk "
                              "modulus, no meniscus); drop them or use --model xec")
-    return Params(k=k, w=w, s=s, b=math.inf if args.model == "tea" else b, **split), scale
+    bond = _bond(args, scale)
+    if args.model == "tea" and args.bond_fluid is not None:
+        raise ValueError("--bond-fluid: the TEA model has no fluid foot; drop it or use --model xec")
+    return Params(k=k, w=w, s=s, b=math.inf if args.model == "tea" else b, **split, **bond), scale
+
+
+def _bond(args, scale) -> dict:
+    """``{"bond": ..., "bond_fluid": ...}`` from ``--bond``, ``--bond-fluid`` and
+    ``--density-difference`` (with ``--R0 --gamma``)."""
+    out = {}
+    if args.bond is not None and args.density_difference is not None:
+        raise ValueError("--bond and --density-difference both set the Bond number: give one")
+    if args.density_difference is not None:
+        if scale is None:
+            raise ValueError("--density-difference [kg/m^3] needs --R0 [m] and --gamma [N/m]")
+        R0, gamma = scale
+        out["bond"] = finite("--density-difference", args.density_difference,
+                             unit=" kg/m^3") * STANDARD_GRAVITY * R0**2 / gamma
+    elif args.bond is not None:
+        out["bond"] = finite("--bond", args.bond)
+    if args.bond_fluid is not None:
+        out["bond_fluid"] = finite("--bond-fluid", args.bond_fluid)
+    return out
 
 
 def _jsonable(value):
@@ -154,7 +185,8 @@ def _jsonable(value):
 def report(sol, scale) -> dict:
     """Everything ``xec-solve`` prints, as one dict (what ``--json`` writes)."""
     p = sol.params
-    names = ("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if p.split else ())
+    names = (("k", "w", "s", "b") + (("s_gel", "w_gel", "s_gf") if p.split else ())
+             + (("bond", "bond_fluid") if p.bond or p.bond_fluid else ()))
     out = {"model": sol.model, "elastic": sol.elastic,
            "params": {name: _jsonable(getattr(p, name)) for name in names},
            "method": sol.method, "notes": list(sol.notes),
@@ -175,6 +207,9 @@ def table(sol, scale) -> str:
     si = sol.physical_row(*scale) if scale is not None else None
     p = sol.params
     law = "" if sol.elastic == "hertz" else f", elastic law {sol.elastic}"
+    if p.bond or p.bond_fluid:
+        law += f", Bo = {p.bond:.6g}" + ("" if p.bond_fluid == p.bond else
+                                         f" (fluid {p.bond_fluid:.6g})")
     lines = [f"{sol.model.upper()} equilibrium, k = {p.k:.6g}, w = {p.w:.6g}, s = {p.s:g}, "
              f"b = {p.b:.6g}, n = {sol.n}{law}: {sol.status}, {sol.iterations} iterations, "
              f"{1e3 * sol.wall_time:.1f} ms", ""]
@@ -232,10 +267,11 @@ def main(argv=None) -> int:
     from ..solve.api import solve_tea, solve_xec
     if args.model == "tea":
         sol = solve_tea(params.k, params.w, params.s, n_profile=args.n, elastic=args.elastic,
-                        raise_on_failure=False)
+                        bond=params.bond, raise_on_failure=False)
     else:
         sol = solve_xec(params.k, params.w, params.s, params.b, n=args.n, method=args.method,
                         s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
+                        bond=params.bond, bond_fluid=params.bond_fluid,
                         elastic=args.elastic, raise_on_failure=False)
     print(json.dumps(report(sol, scale), indent=1) if args.json else table(sol, scale))
     for note in sol.notes:

@@ -64,7 +64,7 @@ class Plan:
 
     def point(self, model, fixed, value) -> Params:
         p = point_params(self.along, value, **fixed, b_over_k=self.b_over_k)
-        return Params(p.k, p.w, p.s, math.inf) if model == "tea" else p
+        return Params(p.k, p.w, p.s, math.inf, bond=p.bond) if model == "tea" else p
 
     def count(self) -> int:
         return len(self.models) * len(self.values[self.along]) * len(list(self.rows()))
@@ -120,6 +120,8 @@ def plan(args) -> Plan:
                     raise ValueError("--b inf cannot be walked to by continuation in b: give "
                                      "finite values with --vary b (b = inf, no foot, is a "
                                      "sweep of its own: --b inf --vary k)")
+            elif name == "bond":
+                finite(flag, v)                  # either sign: sessile or hanging
             else:
                 finite(flag, v, low=0, low_open=name != "s_gf")
         if vals is not None and len(set(vals)) != len(vals):

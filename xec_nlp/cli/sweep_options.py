@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analyse.continuation import VARIABLES
-from ..model.params import DEFAULT_B_OVER_K
+from ..model.params import DEFAULT_B_OVER_K, STANDARD_GRAVITY
 from .common import Parser, add_physical_options, add_solver_options, finite, rigidity_from_young
 
 PROG = "xec-sweep"
@@ -26,18 +26,21 @@ DESCRIPTION = (
 
 #: the parameters this command sweeps; the last three split the gel's surface from
 #: the fluid's (they need the meniscus method, used when any is given)
-SWEPT = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf")
+SWEPT = ("k", "w", "s", "b", "s_gel", "w_gel", "s_gf", "bond")
 SPLIT = ("s_gel", "w_gel", "s_gf")
 #: (min, max, count) of a parameter's range when it is varied without values
 RANGE_DEFAULTS = {"k": (0.1, 200.0, 40), "w": (1.0, 1.95, 20), "s": (1.0, 2.0, 11),
                   "b": (0.1, 1000.0, 21), "s_gel": (0.8, 1.2, 9), "w_gel": (1.0, 1.95, 9),
-                  "s_gf": (0.0, 0.3, 7)}
+                  "s_gf": (0.0, 0.3, 7), "bond": (0.0, 1.0, 11)}
 LABELS = {"k": "rigidity k = K R0/gamma", "w": "adhesion w = W/gamma",
           "s": "surface tension s (gamma = 1)", "b": "bulk modulus b = B R0/gamma",
           "s_gel": "gel surface tension / gamma (default s)",
           "w_gel": "gel work of adhesion / gamma (default w)",
-          "s_gf": "gel-fluid interfacial tension / gamma (default 0)"}
-FIXED_DEFAULTS = {"w": 1.95, "s": 1.0}
+          "s_gf": "gel-fluid interfacial tension / gamma (default 0)",
+          "bond": "Bond number Bo = drho g R0^2 / gamma (gravity; negative: hanging under the "
+                  "glass)"}
+FIXED_DEFAULTS = {"w": 1.95, "s": 1.0, "bond": 0.0}
+
 
 #: the columns ``sweep.csv`` adds to a solution's own (``ROW_FIELDS``, whose ``n`` and
 #: ``elastic`` say what solved the point): ``method``, the transcription that solved it
@@ -98,6 +101,9 @@ def parser():
                       help="gel-fluid interfacial tension [N/m] (sets s_gf)")
     phys.add_argument("--E-range", type=float, nargs=2, metavar=("EMIN", "EMAX"),
                       help="Young's modulus range [Pa] with --nu, --nk values (sets k)")
+    phys.add_argument("--density-difference", type=float, nargs="+", metavar="KG_PER_M3",
+                      help="density of the sphere less that of its surroundings [kg/m^3] "
+                           "(sets bond = drho g R0^2 / gamma; negative: lighter, it hangs)")
     g = p.add_argument_group("run")
     add_solver_options(g)
     g.add_argument("--model", choices=("both", "xec", "tea"), default="both",
@@ -152,7 +158,7 @@ def _physical_values(args, scale):
         return out
     R0, gamma = scale
     nk = args.nk if args.nk is not None else RANGE_DEFAULTS["k"][2]
-    sources = {"k": [], "w": [], "b": [], "s_gel": [], "w_gel": [], "s_gf": []}
+    sources = {"k": [], "w": [], "b": [], "s_gel": [], "w_gel": [], "s_gf": [], "bond": []}
     for option, dest, name in (("--gamma-gel", "gamma_gel", "s_gel"), ("--W-gel", "W_gel", "w_gel"),
                                ("--gamma-gf", "gamma_gf", "s_gf")):
         if getattr(args, dest) is not None:
@@ -177,7 +183,12 @@ def _physical_values(args, scale):
     if args.B is not None:
         sources["b"].append(("--B", [finite("--B", B, low=0, low_open=False, unit=" Pa")
                                      for B in args.B]))
-    to_dimless = {"k": R0 / gamma, "b": R0 / gamma}     # the tensions are converted above
+    if args.density_difference is not None:
+        sources["bond"].append(("--density-difference",
+                                [finite("--density-difference", d, unit=" kg/m^3") for d in
+                                 args.density_difference]))
+    to_dimless = {"k": R0 / gamma, "b": R0 / gamma,     # the tensions are converted above
+                  "bond": STANDARD_GRAVITY * R0**2 / gamma}
     for name, found in sources.items():
         if len(found) > 1:
             raise ValueError(f"{' and '.join(o for o, _ in found)} both set {name}: give one")

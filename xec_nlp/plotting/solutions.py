@@ -20,7 +20,9 @@ PARAM_AXES = {"k": ("k = K R0 / gamma", True), "w": ("w = W / gamma", False),
               "s": ("s (surface tension / gamma)", True), "b": ("b = B R0 / gamma", True),
               "s_gel": ("s_gel (gel surface tension / gamma)", False),
               "w_gel": ("w_gel (gel adhesion / gamma)", False),
-              "s_gf": ("s_gf (gel-fluid tension / gamma)", False)}
+              "s_gf": ("s_gf (gel-fluid tension / gamma)", False),
+              "bond": ("Bo = drho g R0^2 / gamma (Bond number)", False),
+              "bond_fluid": ("Bond number of the fluid", False)}
 
 
 def _sorted(table, x="k"):

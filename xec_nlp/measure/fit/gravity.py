@@ -17,11 +17,9 @@ import math
 
 import numpy as np
 
-from ...model.params import real_number
+from ...model.params import STANDARD_GRAVITY, real_number
 from .objective import BOND_RANGE, W_RANGE
 
-#: standard gravity [m/s^2]
-G = 9.80665
 #: a misfit is gravity's when freeing Bo (one re-solve at the Gauss-Newton Bo) lowers the
 #: squared residuals by at least this share
 GRAVITY_SHARE = 0.5
@@ -63,7 +61,7 @@ def tension_from_bond(theta, cov, density_difference, length_unit) -> dict:
     var_b, var_r, cov_rb = cov[6, 6], cov[2, 2], cov[2, 6]
     if not abs(bond) > 2.0 * math.sqrt(max(var_b, 0.0)):
         return {"gamma_N_per_m": math.nan, "gamma_std": math.nan}
-    gamma = density_difference * G * R0_m**2 / abs(bond)
+    gamma = density_difference * STANDARD_GRAVITY * R0_m**2 / abs(bond)
     var_log = 4.0 * var_r + var_b / bond**2 - 4.0 * cov_rb / bond
     return {"gamma_N_per_m": gamma, "gamma_std": gamma * math.sqrt(max(var_log, 0.0))}
 
