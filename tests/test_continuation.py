@@ -129,7 +129,8 @@ def test_script_writes_every_file(tmp_path):
     with open(out / "sweep.csv") as fh:
         reader = csv.DictReader(fh)
         rows = list(reader)
-    assert tuple(reader.fieldnames) == ROW_FIELDS
+    # a solution's columns, then the sweep's own (cli.sweep_options.RUN_FIELDS)
+    assert tuple(reader.fieldnames[:len(ROW_FIELDS)]) == ROW_FIELDS
     assert len(rows) == 8 and {r["model"] for r in rows} == {"xec", "tea"}
     profiles = xec_nlp.load_profiles(out)
     assert len(profiles) == 8 and all(p.shape == (51, 2) for p in profiles.values())

@@ -126,17 +126,20 @@ def _law(elastic):
 
 
 
-def solve_tea(k, w, s=1.0, *, n_profile=200, elastic="hertz", raise_on_failure=True) -> Solution:
+def solve_tea(k, w, s=1.0, *, bond=0.0, n_profile=200, elastic="hertz",
+              raise_on_failure=True) -> Solution:
     """Equilibrium of the TEA model (no foot) at rigidity ``k``, adhesion ``w``,
     surface tension ``s`` (dimensionless, see :mod:`xec_nlp.model.params`); ``elastic``
-    as in :func:`solve_xec`."""
-    return cached_tea_model(n_profile, elastic).solve(k, w, s, raise_on_failure=raise_on_failure)
+    as in :func:`solve_xec`.  ``bond``: the Bond number ``drho g R0^2 / gamma`` (the
+    closed form is ``bond = 0``'s; any other is solved on the cap's NLP with its moment)."""
+    return cached_tea_model(n_profile, elastic).solve(k, w, s, bond=bond,
+                                                      raise_on_failure=raise_on_failure)
 
 
 def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
               contact_power=DEFAULT_CONTACT_POWER, method="auto",
-              s_gel=None, w_gel=None, s_gf=0.0, elastic="hertz", raise_on_failure=True,
-              **options) -> Solution:
+              s_gel=None, w_gel=None, s_gf=0.0, bond=0.0, bond_fluid=None, elastic="hertz",
+              raise_on_failure=True, **options) -> Solution:
     """Equilibrium of the XEC model.
 
     Parameters
@@ -167,6 +170,13 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
         ``w``, 0: the paper's model).  Other values need the meniscus method,
         which is then used whatever ``method`` says; the dry cap competes (see
         :meth:`xec_nlp.solve.meniscus_model.MeniscusModel.solve`).
+    bond, bond_fluid : float, optional
+        Bond numbers ``drho g R0^2 / gamma`` of the gel and of the expelled fluid
+        (default 0 and ``bond``): the body's potential energy ``bond M_cap + bond_fluid
+        (M - M_cap)`` (:data:`xec_nlp.model.terms.GRAVITY`).  ``bond < 0`` hangs the
+        sphere under the glass; where it comes off,
+        :class:`~xec_nlp.model.solution.DetachmentError`.  A Bond number other than 0
+        is solved on the model's twin with gravity, built once for every value.
     elastic : str or callable
         Elastic law, see :func:`xec_nlp.model.terms.elastic_law`: ``"hertz"`` (the
         paper's ``k a^5 / 15``) or ``"sneddon"`` (the exact sphere, for large
@@ -178,7 +188,9 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
         IPOPT options (for example ``tol=1e-8``).  Models are cached per
         ``(n, grading, contact_power, method, options)``, so repeated calls do not rebuild.
     """
-    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+    params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf, bond=bond,
+                    bond_fluid=bond_fluid)
+    gravity = {"bond": params.bond, "bond_fluid": params.bond_fluid}
     check_warm_start(warm_start)
     if _law(elastic) is not None:
         options = {**options, "elastic": elastic}   # part of the cached model's key
@@ -190,17 +202,19 @@ def solve_xec(k, w, s=1.0, b=None, n=200, warm_start=None, *, grading=0.0,
                              "the answer is solve_tea(k, w_gel, s_gel)")
         model = cached_meniscus_model(n, split=True, **options)
         return model.solve(k, w, s, b, s_gel=params.s_gel, w_gel=params.w_gel, s_gf=params.s_gf,
-                           warm_start=warm_start, raise_on_failure=raise_on_failure)
+                           warm_start=warm_start, raise_on_failure=raise_on_failure, **gravity)
     if method == "meniscus":
         if grading:
             raise ValueError("grading applies to the profile method only")
         if params.incompressible:    # no foot: nothing to mesh, the TEA answer
             return cached_xec_model(n, 0.0, **options).solve(k, w, s, b,
-                                                             raise_on_failure=raise_on_failure)
+                                                             raise_on_failure=raise_on_failure,
+                                                             **gravity)
         model = cached_meniscus_model(n, **options)
     elif method == "profile" or grading:
         model = cached_xec_model(n, grading, contact_power, **options)
     else:
         model = cached_auto_model(n, contact_power, **options)
-    return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure)
+    return model.solve(k, w, s, b, warm_start=warm_start, raise_on_failure=raise_on_failure,
+                       **gravity)
 

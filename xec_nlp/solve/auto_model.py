@@ -73,18 +73,29 @@ class AutoXECModel:
     def hessian_path(self) -> str:
         return self.profile.hessian_path
 
-    def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
-              raise_on_failure: bool = True, fix: dict | None = None) -> Solution:
-        """Minimise the XEC energy at ``(k, w, s, b)`` on the winning transcription; ``fix``
-        (a constrained landscape query) always takes the full profile."""
-        params = Params(k=k, w=w, s=s, b=b)
+    def for_params(self, params: Params):
+        """The model whose NLP solves ``params`` (:meth:`XECModel.for_params` or
+        :meth:`MeniscusModel.for_params` of the method it takes)."""
+        chosen = self.profile if self.method_for(params) == "profile" else self.meniscus
+        return chosen.for_params(params)
+
+    def solve(self, k, w, s=1.0, b=None, *, bond=0.0, bond_fluid=None,
+              warm_start: Solution | None = None, raise_on_failure: bool = True,
+              fix: dict | None = None) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)`` with the Bond numbers ``bond``,
+        ``bond_fluid`` on the winning transcription; ``fix`` (a constrained landscape
+        query) always takes the full profile."""
+        params = Params(k=k, w=w, s=s, b=b, bond=bond, bond_fluid=bond_fluid)
+        gravity = {"bond": bond, "bond_fluid": bond_fluid}
         if fix is not None or self.method_for(params) == "profile":
             return self.profile.solve(k, w, s, b, warm_start=warm_start, fix=fix,
-                                      raise_on_failure=raise_on_failure)
-        sol = self.meniscus.solve(k, w, s, params.b, warm_start=warm_start, raise_on_failure=False)
+                                      raise_on_failure=raise_on_failure, **gravity)
+        sol = self.meniscus.solve(k, w, s, params.b, warm_start=warm_start, raise_on_failure=False,
+                                  **gravity)
         if sol.success:
             return sol
-        profile = self.profile.solve(k, w, s, params.b, raise_on_failure=raise_on_failure)
+        profile = self.profile.solve(k, w, s, params.b, raise_on_failure=raise_on_failure,
+                                     **gravity)
         profile.notes.append(f"the meniscus method did not converge here ({sol.status}): solved "
                              "on the full profile instead")
         return profile

@@ -22,6 +22,7 @@ from ..model.geometry import vertex_curvatures
 from ..model.params import Params
 from ..model.solution import Solution
 from ..model.terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
+from ..model.terms import has_gravity, with_gravity
 from ..transcribe import meniscus
 from .ipopt import (COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options, merged_options,
                     one_solve_at_a_time)
@@ -66,7 +67,9 @@ class MeniscusModel:
     start_n : int
         Segments of the full-profile solve that gives a cold start its detach point.
     terms, elastic
-        Energy terms, see :func:`xec_nlp.model.terms.model_terms`.
+        Energy terms, see :func:`xec_nlp.model.terms.model_terms`; a Bond number other
+        than 0 is solved on the twin with :data:`~xec_nlp.model.terms.GRAVITY`
+        (:meth:`for_params`, as :class:`XECModel`).
     **options
         IPOPT options.
     """
@@ -91,6 +94,18 @@ class MeniscusModel:
         # the start is the plain model (no split surfaces: a full profile cannot split them)
         unsplit = {SPLIT_SURFACE: SURFACE, SPLIT_ADHESION: ADHESION}
         self.start = XECModel(n=start_n, terms=tuple(unsplit.get(t, t) for t in self.terms))
+        self.gravity = has_gravity(self.terms)
+        self._args = dict(n=self.n, start_n=start_n, coarse_n=self.coarse_n, split=self.split,
+                          **options)
+
+    @functools.cached_property
+    def _gravity_model(self) -> "MeniscusModel":
+        return MeniscusModel(terms=with_gravity(self.terms), **self._args)
+
+    def for_params(self, params: Params) -> "MeniscusModel":
+        """The model that solves ``params``: this one, or (gravity where this model has
+        none) its twin with the :data:`~xec_nlp.model.terms.GRAVITY` term."""
+        return self._gravity_model if params.gravity and not self.gravity else self
 
     def _problem(self, m):
         return meniscus.meniscus_problem(m, self.terms, self.split)
@@ -142,7 +157,8 @@ class MeniscusModel:
     def _cold_path(self, params, p):
         """Full profile -> coarse meniscus (cold) -> finer meshes (warm) -> ``n``; the
         fine mesh cold from the full profile if a stage fails."""
-        first = self.start.solve(params.k, params.w, params.s, params.b, raise_on_failure=False)
+        first = self.start.solve(params.k, params.w, params.s, params.b, bond=params.bond,
+                                 bond_fluid=params.bond_fluid, raise_on_failure=False)
         iterations = first.iterations
         stages = self._stages if self.coarse_n < self.n else []    # last: the fine mesh
         res = None
@@ -182,21 +198,29 @@ class MeniscusModel:
         return bool(abs(lam).max() > 1e-3)
 
     @one_solve_at_a_time
-    def solve(self, k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0,
-              warm_start: Solution | None = None, raise_on_failure: bool = True) -> Solution:
-        """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists).
+    def solve(self, k, w, s=1.0, b=None, *, s_gel=None, w_gel=None, s_gf=0.0, bond=0.0,
+              bond_fluid=None, warm_start: Solution | None = None,
+              raise_on_failure: bool = True) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)`` (finite ``b``: a foot exists) with the
+        Bond numbers ``bond``, ``bond_fluid`` (:class:`~xec_nlp.model.params.Params`).
 
         ``s_gel, w_gel, s_gf`` (see :class:`~xec_nlp.model.params.Params`) need a model
         built with ``split=True``.  With them the dry cap (no foot: the TEA model at
         ``w_gel, s_gel``) competes: the lower of the two is returned and the other
         named in ``notes``.
         """
-        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf, bond=bond,
+                        bond_fluid=bond_fluid)
         check_warm_start(warm_start)
         if params.incompressible:
             raise ValueError("b = inf: no foot, nothing to mesh; use solve_tea or XECModel")
         if params.split and not self.split:
             raise ValueError("s_gel, w_gel or s_gf given: build the model with split=True")
+        if params.gravity and not self.gravity:
+            return self._gravity_model.solve(k, w, s, b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf,
+                                             bond=bond, bond_fluid=bond_fluid,
+                                             warm_start=warm_start,
+                                             raise_on_failure=raise_on_failure)
         self._cold, self._warm  # build (once) outside the timed region
         if self.coarse_n < self.n:
             self._stages
@@ -236,7 +260,7 @@ class MeniscusModel:
     def _against_dry_cap(self, sol, params):
         """The dry cap (no foot) is the TEA model with the gel's tensions; ``sol`` None: the
         footed states lead into it (their foot vanished)."""
-        dry = self._dry.solve(params.k, params.w_gel, params.s_gel)
+        dry = self._dry.solve(params.k, params.w_gel, params.s_gel, bond=params.bond)
         # a foot can grow from the dry cap's edge only if theta + theta_gel is below the
         # cap's own contact angle; otherwise the dry cap is a local minimum too
         dry_stable = params.young_angle + params.gel_angle >= dry.contact_angle_macro
@@ -257,7 +281,8 @@ class MeniscusModel:
                      "treat this result with suspicion")
         dry.model, dry.params = "xec", params
         dry.terms = {"hertz": dry.terms["hertz"], "bulk": 0.0, "surface": dry.terms["surface"],
-                     "adhesion": dry.terms["adhesion"]}
+                     "adhesion": dry.terms["adhesion"],
+                     **({"gravity": dry.terms["gravity"]} if "gravity" in dry.terms else {})}
         dry.notes.append(f"dry cap: no foot (dV = 0); {note}")
         return dry
 

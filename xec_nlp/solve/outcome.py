@@ -14,7 +14,7 @@ import numpy as np
 from ..model import geometry
 from ..model.geometry import SPHERE_VOLUME
 from ..model.params import Params
-from ..model.solution import Solution, SolverError
+from ..model.solution import DetachmentError, Solution, SolverError
 
 
 def micro_angle(profile: np.ndarray) -> float:
@@ -123,12 +123,45 @@ def param_vector(nlp, params: Params) -> list:
     return [getattr(params, name) for name in nlp.param_names]
 
 
+def sphere_energy(params: Params) -> float:
+    """Energy [gamma R0^2] of the undeformed sphere touching the glass at one point: 0, plus
+    its potential energy ``bond * 4 pi / 3`` in gravity (its centre at ``z = R0``)."""
+    return params.bond * SPHERE_VOLUME
+
+
 def above_the_sphere(sol: Solution) -> bool:
-    """True when ``U > 0`` beyond rounding: the undeformed sphere touching the glass at
-    one point (``a = 0``, no foot) has ``U = 0`` and is always admissible, so no
-    minimum lies above it; a solve that reports one has lost its digits."""
-    scale = sum(abs(v) for v in sol.terms.values())
-    return bool(sol.energy > 1e-12 * max(scale, 1e-300))
+    """True when ``U`` lies above the undeformed sphere's (:func:`sphere_energy`) beyond
+    rounding: that sphere, touching the glass at one point (``a = 0``, no foot), is always
+    admissible, so no minimum lies above it; a solve that reports one has lost its digits.
+    (A sphere hanging under the glass, ``bond < 0``, is not held there at ``a = 0``; the
+    check still holds, the attached minimum lies below the sphere's energy.)"""
+    reference = sphere_energy(sol.params) if "gravity" in sol.terms else 0.0
+    scale = sum(abs(v) for v in sol.terms.values()) + abs(reference)
+    return bool(sol.energy - reference > 1e-12 * max(scale, 1e-300))
+
+
+#: a sphere hanging under the glass whose gel contact radius falls below this [R0] has
+#: detached (:func:`finish`): the cap's sphere touches the glass at a point and hangs by
+#: its fluid alone, or not at all
+DETACHED = 1e-3
+
+
+def detachment(sol: Solution) -> str | None:
+    """Why a solve of a sphere hanging under the glass (``bond < 0``) found no attached
+    equilibrium (None when it did, or when it does not hang).  Measured on the full
+    profile (k = 1e-4, w = 1 + cos theta): while the gel's contact radius stays finite
+    the solution follows the Young-Laplace pendant drop (height within 3e-3 R0); past
+    the point where it falls to 0 the cap becomes a whole sphere touching the glass at a
+    point, held by its fluid: the gel has come off (before the pendant drop's own limit,
+    -0.35 against -0.39 at 120 degrees)."""
+    if sol.params.bond >= 0.0:
+        return None
+    if sol.a < DETACHED:
+        return (f"the gel's contact radius fell to a = {sol.a:.2g} R0 < {DETACHED:g} R0: its "
+                "weight pulls the cap off the glass")
+    if not sol.success:
+        return f"no attached minimum found: IPOPT status {sol.status}"
+    return None
 
 
 #: A gel that has expelled more than this fraction of its volume into the foot is
@@ -155,21 +188,37 @@ def _unchecked(sol) -> list:
 
 
 def finish(sol: Solution, raise_on_failure: bool) -> Solution:
-    """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure``; a
-    collapsed gel (:data:`COLLAPSED_FOOT`) and parameters outside :data:`CHECKED`
-    get a note; an energy above the undeformed sphere's is a failure
-    (:func:`above_the_sphere`)."""
+    """``sol``, or :class:`SolverError` when it failed and ``raise_on_failure`` (a
+    :class:`~xec_nlp.model.solution.DetachmentError` when it hangs, ``bond < 0``, and has
+    come off the glass: :func:`detachment`); a collapsed gel (:data:`COLLAPSED_FOOT`) and
+    parameters outside :data:`CHECKED` get a note; an energy above the undeformed sphere's is
+    a failure (:func:`above_the_sphere`)."""
     sol.notes.extend(_unchecked(sol))
     if sol.success and above_the_sphere(sol):
         sol.success, sol.status = False, "Energy_Above_Undeformed_Sphere"
-        sol.notes.append(f"U = {sol.energy:.6g} > 0: above the undeformed sphere touching the "
-                         "glass at one point (U = 0), so this is no minimum; the solve lost "
-                         "precision (parameters far outside the checked range?)")
+        if "gravity" in sol.terms:
+            sphere = sphere_energy(sol.params)
+            sol.notes.append(f"U = {sol.energy:.6g} > {sphere:.6g}: above the undeformed sphere "
+                             "resting on the glass at one point (U = bond 4 pi / 3), so this is "
+                             "no minimum; the solve lost precision (parameters far outside the "
+                             "checked range?)")
+        else:
+            sol.notes.append(f"U = {sol.energy:.6g} > 0: above the undeformed sphere touching the "
+                             "glass at one point (U = 0), so this is no minimum; the solve lost "
+                             "precision (parameters far outside the checked range?)")
     if sol.foot_volume > COLLAPSED_FOOT * SPHERE_VOLUME:
         sol.notes.append(f"the gel has expelled {sol.foot_volume / SPHERE_VOLUME:.0%} of its "
                          "volume: a collapsed gel, far outside the small-deformation model (a "
                          "small bulk modulus b, or a costly gel surface); do not read it as a "
                          "prediction")
+    reason = detachment(sol) if sol.params.bond < 0.0 else None
+    if reason is not None:
+        previous = "" if sol.success else f" (the solve's own status: {sol.status})"
+        sol.success, sol.status = False, "Detached"
+        sol.notes.append(f"no hanging equilibrium at bond = {sol.params.bond:g}: {reason}"
+                         f"{previous}")
+        if raise_on_failure:
+            raise DetachmentError(sol, reason)
     if not sol.success and raise_on_failure:
         raise SolverError(sol)
     return sol

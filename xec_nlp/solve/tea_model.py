@@ -14,7 +14,7 @@ import time
 
 from ..model.params import Params, whole_number
 from ..model.solution import Solution
-from ..model.terms import is_default, model_terms
+from ..model.terms import has_gravity, is_default, model_terms, with_gravity
 from ..transcribe.cap import tea_problem
 from ..transcribe.nlp import MAX_SEGMENTS, MAX_SEGMENTS_WHY
 from . import manifold
@@ -37,7 +37,9 @@ class TEAModel:
         paper's always takes the NLP.
     terms, elastic
         Energy terms and elastic law, see :func:`xec_nlp.model.terms.model_terms`
-        (default: the paper's four terms, Hertz).
+        (default: the paper's four terms, Hertz).  A solve with gravity (``bond != 0``)
+        runs on the NLP of these terms and :data:`~xec_nlp.model.terms.GRAVITY`
+        (:meth:`for_params`: built once, on first use): the closed form is ``Bo = 0``'s.
     **options
         IPOPT options overriding :data:`COLD_OPTIONS`.
     """
@@ -51,6 +53,16 @@ class TEAModel:
         self.method = method if is_default(self.terms) else "ipopt"
         check_options(options)
         self.options = options
+        self.gravity = has_gravity(self.terms)
+
+    @functools.cached_property
+    def _gravity_model(self) -> "TEAModel":
+        return TEAModel(self.n, "ipopt", terms=with_gravity(self.terms), **self.options)
+
+    def for_params(self, params: Params) -> "TEAModel":
+        """The model that solves ``params``: this one, or (gravity where this model has
+        none) its twin with the :data:`~xec_nlp.model.terms.GRAVITY` term."""
+        return self._gravity_model if params.gravity and not self.gravity else self
 
     @functools.cached_property
     def compiled(self) -> CompiledNLP:
@@ -58,12 +70,18 @@ class TEAModel:
                            _ipopt_options(COLD_OPTIONS, self.options), "tea")
 
     @one_solve_at_a_time
-    def solve(self, k, w, s=1.0, *, raise_on_failure=True, fix=None) -> Solution:
+    def solve(self, k, w, s=1.0, *, bond=0.0, bond_fluid=None, raise_on_failure=True,
+              fix=None) -> Solution:
         """Minimise the TEA energy at ``(k, w, s)``; see :func:`solve_tea`.
 
+        ``bond``: the Bond number (:class:`~xec_nlp.model.params.Params`; no foot, so
+        ``bond_fluid`` weighs nothing); ``!= 0`` solves on the NLP with gravity.
         ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed.
         """
-        params = Params(k=k, w=w, s=s, b=math.inf)
+        params = Params(k=k, w=w, s=s, b=math.inf, bond=bond, bond_fluid=bond_fluid)
+        if params.gravity and not self.gravity:       # (for_params, inline: the hot path)
+            return self._gravity_model.solve(k, w, s, bond=bond, bond_fluid=bond_fluid,
+                                             raise_on_failure=raise_on_failure, fix=fix)
         if fix is None and self.method == "manifold":
             sol = manifold.solve_manifold(params, self.n, time.perf_counter(), time.perf_counter)
             return _finish(sol, raise_on_failure)

@@ -20,7 +20,7 @@ import time
 
 from ..model.params import Params
 from ..model.solution import Solution
-from ..model.terms import model_terms
+from ..model.terms import has_gravity, model_terms, with_gravity
 from ..transcribe import kernels, starts
 from ..transcribe.nlp import MIN_SEGMENTS, NLP
 from ..transcribe.profile import DEFAULT_CONTACT_POWER, mesh_fractions, xec_layout, xec_problem
@@ -35,7 +35,10 @@ class XECModel:
     """The XEC model on a mesh of ``n`` profile segments, solved by IPOPT.
 
     The NLP and its solvers are built on first use and reused for every
-    parameter set.
+    parameter set.  A model whose terms lack :data:`~xec_nlp.model.terms.GRAVITY`
+    solves a Bond number other than 0 on its twin with it (:meth:`for_params`, built on
+    first use: one build for every ``Bo``, which is in its ``p``); ``Bo = 0`` keeps the
+    NLP without it, so its solves are those of the model without gravity.
 
     Parameters
     ----------
@@ -93,6 +96,18 @@ class XECModel:
         self.step_options = {**STEP_OPTIONS, **(step_options or {})}
         self.terms = model_terms(terms, elastic)
         self.tea = TEAModel(self.n, terms=self.terms)
+        self.gravity = has_gravity(self.terms)
+        self._args = dict(n=self.n, grading=self.grading, coarse_n=self.coarse_n, hessian=hessian,
+                          step_options=step_options, contact_power=self.contact_power, **options)
+
+    @functools.cached_property
+    def _gravity_model(self) -> "XECModel":
+        return XECModel(terms=with_gravity(self.terms), **self._args)
+
+    def for_params(self, params: Params) -> "XECModel":
+        """The model that solves ``params``: this one, or (gravity where this model has
+        none) its twin with the :data:`~xec_nlp.model.terms.GRAVITY` term."""
+        return self._gravity_model if params.gravity and not self.gravity else self
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
@@ -146,10 +161,11 @@ class XECModel:
         return self._warm.nlp
 
     @one_solve_at_a_time
-    def solve(self, k, w, s=1.0, b=None, *, warm_start: Solution | None = None,
-              raise_on_failure: bool = True, fix: dict | None = None, s_gel=None, w_gel=None,
-              s_gf=0.0) -> Solution:
-        """Minimise the XEC energy at ``(k, w, s, b)``; see :func:`solve_xec`.
+    def solve(self, k, w, s=1.0, b=None, *, bond=0.0, bond_fluid=None,
+              warm_start: Solution | None = None, raise_on_failure: bool = True,
+              fix: dict | None = None, s_gel=None, w_gel=None, s_gf=0.0) -> Solution:
+        """Minimise the XEC energy at ``(k, w, s, b)`` with Bond numbers ``bond``,
+        ``bond_fluid`` (:class:`~xec_nlp.model.params.Params`); see :func:`solve_xec`.
 
         ``fix`` (for example ``{"h": 1.1}``) holds cap variables fixed: the
         minimum over every other variable (a constrained energy profile).
@@ -157,14 +173,19 @@ class XECModel:
         profile cannot tell the gel's surface from the fluid's (use
         ``solve_xec(..., s_gel=...)`` or ``MeniscusModel(split=True)``).
         """
-        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf)
+        params = Params(k=k, w=w, s=s, b=b, s_gel=s_gel, w_gel=w_gel, s_gf=s_gf, bond=bond,
+                        bond_fluid=bond_fluid)
         check_warm_start(warm_start)
         if params.split:
             raise ValueError("the full-profile XECModel cannot split the gel's surface from the "
                              "fluid's: use solve_xec(..., s_gel=, w_gel=, s_gf=) or "
                              "MeniscusModel(n, split=True)")
+        if params.gravity and not self.gravity:
+            return self._gravity_model.solve(k, w, s, b, bond=bond, bond_fluid=bond_fluid,
+                                             warm_start=warm_start, fix=fix,
+                                             raise_on_failure=raise_on_failure)
         if params.incompressible and fix:
-            sol = self.tea.solve(params.k, params.w, params.s, fix=fix,
+            sol = self.tea.solve(params.k, params.w, params.s, bond=params.bond, fix=fix,
                                  raise_on_failure=raise_on_failure)
             sol.model, sol.params = "xec", params
             return sol
@@ -212,7 +233,7 @@ class XECModel:
         return self._warm.run(x0, p, lam_g0, fixed=fix)
 
     def _cold_path(self, params: Params, p, fix):
-        tea = self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
+        tea = self._start_cap(params)
         cold = self._cold
         res = cold.run(starts.xec_guess_from_cap(cold.nlp.layout, tea.h, tea.R), p, fixed=fix)
         # IPOPT iterations of every stage (the closed-form TEA start spends none)
@@ -236,8 +257,19 @@ class XECModel:
             iterations += res["iterations"]
         return res, iterations
 
+    def _start_cap(self, params: Params) -> Solution:
+        """The TEA cap a cold solve starts from: at the same Bond number when it holds on
+        (a hanging sphere's cap may come off: then the cap without gravity)."""
+        if params.gravity:
+            tea = self.tea.solve(params.k, params.w, params.s, bond=params.bond,
+                                 raise_on_failure=False)
+            if tea.success and tea.a > 0.05:
+                return tea
+        return self.tea.solve(params.k, params.w, params.s, raise_on_failure=False)
+
     def _solve_incompressible(self, params, t0, raise_on_failure):
-        sol = self.tea.solve(params.k, params.w, params.s, raise_on_failure=raise_on_failure)
+        sol = self.tea.solve(params.k, params.w, params.s, bond=params.bond,
+                             raise_on_failure=raise_on_failure)
         sol.model, sol.params, sol.wall_time = "xec", params, time.perf_counter() - t0
         return sol
 
