@@ -341,8 +341,8 @@ def test_the_contact_sheet_after_resume_shows_every_fit_of_fits_csv(library, tmp
         img, _ = syn.render_side_view(truth(k, 1.7), R0, 0.25, rng=3, bits=16)
         _imagej(str(tmp_path / name), img, 0.25)
     sheets = []
-    real = cli_fit._contact_sheets
-    monkeypatch.setattr(cli_fit, "_contact_sheets",
+    real = cli_fit.contact_sheets
+    monkeypatch.setattr(cli_fit, "contact_sheets",
                         lambda tiles, out: (sheets.append([t["label"] for t in tiles]),
                                             real(tiles, out)))
     out = tmp_path / "out"

@@ -9,23 +9,22 @@ sheet of every sphere fitted, and, with ``--population``, the material's gamma a
 from __future__ import annotations
 
 import functools
-import hashlib
 import importlib.util
 import math
 import os
 import sys
 
-import numpy as np
-
 from ..records import FolderLock, check_folder, one_line
 from ..workers import process_pool
 from .common import EXIT_CODES, Parser, command, interruptible
+from .fit_figures import contact_sheets, draw, overlay_names, sheet_tiles
 
 PROG = "xec-fit"
 #: how long --dask waits for a scheduler [s]
 DASK_TIMEOUT_S = 10
 
-UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9}
+#: metres per --unit; "px": a photograph without a scale (lengths in pixels, no SI values)
+UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "nm": 1e-9, "px": None}
 
 
 def _fit_parser():
@@ -42,7 +41,8 @@ def _fit_parser():
                     "tension gamma and work of adhesion W.")
     p.add_argument("files", nargs="+", help="CSV edge files, images, microscope files or videos")
     p.add_argument("--unit", default="um", choices=tuple(UNITS),
-                   help="length unit of CSV coordinates and of --pixel-size (default um)")
+                   help="length unit of CSV coordinates and of --pixel-size (default um; px: a "
+                        "photograph without a scale, lengths in pixels, --pixel-size 1)")
     p.add_argument("--pixel-size", type=float,
                    help="pixel size of the images, in --unit (1 nm .. 1 mm); default: read from "
                         "a TIFF's ImageJ or OME metadata or a microscope file's (needed for "
@@ -62,6 +62,14 @@ def _fit_parser():
     p.add_argument("--dask", metavar="ADDRESS",
                    help="fit on a Dask distributed scheduler at ADDRESS ('local': a local cluster "
                         "of --workers processes); needs the [dask] extra")
+    g = p.add_argument_group("gravity (millimetre drops and beads; microspheres have Bo < 0.002)")
+    g.add_argument("--bond", default="0", metavar="BO",
+                   help="the Bond number drho g R0^2 / gamma: 'fit' fits it with its sigma (the "
+                        "Young angle and Bo in fits.csv), a number holds it (default 0: no "
+                        "gravity)")
+    g.add_argument("--density-difference", type=float, metavar="KG_PER_M3",
+                   help="with --bond fit and a length --unit: gamma = drho g R0^2 / Bo [N/m] "
+                        "with its sigma (sessile-drop tensiometry)")
     p.add_argument("--resume", action="store_true", help="skip files already in fits.csv")
     p.add_argument("--out", default="fit_out", help="output folder")
     _recording_options(p)
@@ -95,6 +103,15 @@ def _check_recordings(parser, args, images):
             parser.error(f"reading {kind} ({first}) needs the {extra} extra: "
                          f"pip install 'xec_nlp[{extra}]'")
     untagged = [f for f in images if not (is_tiff(f) or is_microscope(f))]
+    if args.unit == "px" and args.pixel_size is None:
+        args.pixel_size = 1.0                # lengths in pixels: one pixel a pixel
+    if args.unit == "px" and args.pixel_size != 1.0:
+        parser.error(f"--pixel-size = {args.pixel_size:g} with --unit px: a pixel is 1 px "
+                     "(give --pixel-size 1, or a length unit)")
+    if args.unit == "px" and (args.gamma is not None or args.population
+                              or args.density_difference is not None):
+        parser.error("--unit px has no length scale: --gamma, --population and "
+                     "--density-difference need a pixel size in m, mm, um or nm")
     if args.pixel_size is None and untagged:
         parser.error(f"--pixel-size (in --unit) is needed for {untagged[0]} (only TIFF and "
                      "microscope files can state their pixel size)")
@@ -120,6 +137,22 @@ def _library(parser, path):
                      f"ProfileLibrary.save): {one_line(err)[:160]}")
 
 
+def _bond(parser, text):
+    """``--bond``: ``"fit"`` or a Bond number (checked by the fit's own rule), else exit 2."""
+    from ..measure.fit.gravity import bond_option
+    value = "fit" if text.strip().lower() == "fit" else None
+    if value is None:
+        try:
+            value = float(text)
+        except ValueError:
+            parser.error(f"--bond {text!r}: give 'fit' or a number (the Bond number)")
+    try:
+        bond_option(value)
+    except ValueError as err:
+        parser.error(f"--{one_line(err)}")
+    return value
+
+
 def _dask_client(parser, address, workers):
     """A Dask client, or exit 2 naming --dask when the address is malformed or unreachable."""
     from distributed import Client
@@ -131,21 +164,6 @@ def _dask_client(parser, address, workers):
         parser.error(f"--dask {address}: cannot connect to a scheduler there within "
                      f"{DASK_TIMEOUT_S} s ({one_line(err)[:120]}); give host:port of a running "
                      "dask scheduler, or 'local'")
-
-
-def overlay_names(files) -> dict:
-    """``{file: overlay PNG name}``, one name per file: ``<stem>_fit.png``, and for files
-    of one stem in different folders (two ``e.csv``) the stem and a hash of the path."""
-    from ..measure.batch import canonical
-    stems = {}
-    for f in files:        # (a folder's name: an OME-Zarr given as x.zarr/)
-        stems.setdefault(os.path.splitext(os.path.basename(f.rstrip("/\\")))[0], set()).add(canonical(f))
-    names = {}
-    for f in files:
-        stem = os.path.splitext(os.path.basename(f.rstrip("/\\")))[0]
-        tag = "" if len(stems[stem]) == 1 else "-" + hashlib.sha1(canonical(f).encode()).hexdigest()[:8]
-        names[f] = f"{stem}{tag}_fit.png"
-    return names
 
 
 @command(PROG)
@@ -170,7 +188,7 @@ def main(argv=None) -> int:
     frames = _check_recordings(parser, args, images)
     if args.pixel_size is not None and not (math.isfinite(args.pixel_size) and args.pixel_size > 0):
         parser.error(f"--pixel-size = {args.pixel_size} must be > 0 (in --unit)")
-    if images and args.pixel_size is not None:
+    if images and args.pixel_size is not None and UNITS[args.unit] is not None:
         from ..measure.fit.view import check_pixel_size
         try:                 # the fit's own check, said in CLI terms before any file is read
             check_pixel_size(args.pixel_size, UNITS[args.unit])
@@ -189,11 +207,19 @@ def main(argv=None) -> int:
         parser.error("--workers must be >= 1")
     if args.dask and importlib.util.find_spec("distributed") is None:
         parser.error("--dask needs the dask extra: pip install 'xec_nlp[dask]'")
+    bond = _bond(parser, args.bond)
+    if args.density_difference is not None and bond != "fit":
+        parser.error("--density-difference gives gamma from a fitted Bond number: add --bond fit")
+    if args.density_difference is not None and not (math.isfinite(args.density_difference)
+                                                    and args.density_difference > 0):
+        parser.error(f"--density-difference = {args.density_difference} must be > 0 [kg/m^3]")
     out = check_folder(args.out)
     library = _library(parser, args.library)
     csv_path = os.path.join(out, "fits.csv")
     options = {"pixel_size": args.pixel_size, "length_unit": UNITS[args.unit], "gamma": args.gamma,
-               "z_down": {"auto": None, "yes": True, "no": False}[args.z_down]}
+               "z_down": {"auto": None, "yes": True, "no": False}[args.z_down],
+               "bond": bond,
+               "density_difference": args.density_difference}
     if args.contact_mask_px is not None:
         options["contact_mask_px"] = args.contact_mask_px
     selection = {"scene": args.scene, "channel": args.channel, "z": args.z}
@@ -209,7 +235,7 @@ def main(argv=None) -> int:
                       f"{row['message']} |")
         for fit in res.fits:
             print(_table_line(res.path, fit))
-        _draw(res, out, overlays, tiles, selection)
+        draw(res, out, overlays, tiles, selection)
 
     with FolderLock(out, PROG), interruptible(PROG) as stop:
         print(f"| file | frame | sphere | k | w | R0 [{args.unit}] | misfit | note |")
@@ -224,7 +250,7 @@ def main(argv=None) -> int:
                 results = run(executor=pool)
         else:
             results = run()
-        _contact_sheets(_sheet_tiles(csv_path, out, tiles), out)
+        contact_sheets(sheet_tiles(csv_path, out, tiles), out)
     fits = [f for r in results for f in r.fits]
     status = 1 if any(str(row.get("message", "")).startswith("error")
                       for r in results for row in r.rows) else 0
@@ -249,134 +275,15 @@ def main(argv=None) -> int:
 def _table_line(path, fit):
     k = fit.k_text()
     note = "; ".join([fit.message] + fit.warnings)
+    if fit.bond or fit.bond_std:
+        note = (f"Bo = {fit.bond:.4g} ± {fit.bond_std:.2g}, Young angle {fit.young_angle:.2f} ± "
+                f"{fit.young_angle_std:.2g} deg; " + note)
     line = (f"| {path} | {fit.frame} | {fit.sphere} | {k} | {fit.w:.4f} ± {fit.w_std:.2g} | "
             f"{fit.R0:.4g} ± {fit.R0_std:.2g} | {fit.misfit:.2f} | {note} |")
     if fit.physical:
         line += (f"\n|   |   |   | K = {fit.physical['K_Pa']:.4g} Pa | "
                  f"W = {fit.physical['W_N_per_m']:.4g} N/m | | | |")
     return line
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"))
-    import matplotlib.pyplot as plt
-    return plt
-
-
-#: spheres per contact-sheet page
-SHEET_TILES = 48
-
-
-def _draw(res, out, overlays, tiles, selection=None):
-    """The overlay of a file (its last frame's field), a stack's time series and the
-    contact-sheet tiles of its spheres (``selection``: the scene, channel and z fitted)."""
-    plt = _pyplot()
-    from .. import plotting
-    if not res.fits and not res.fields:
-        return
-    name = os.path.join(out, overlays[res.path])
-    if res.fields:
-        from ..measure.read.files import open_recording
-        rec = open_recording(res.path, **(selection or {}))
-        frame, ff = res.fields[-1]
-        image = rec.frame(frame if frame != "" else 0)
-        ax = plotting.plot_field(ff, image=image)
-        where = f"scene {rec.scene}, channel {rec.channel}" if rec.scene is not None else ""
-        if frame != "" or where:        # a stack's frame; a microscope file's scene and channel
-            ax.set_title("; ".join(t for t in (f"frame {frame} of {rec.frames}" if frame != "" else "",
-                                               where, ax.get_title()) if t), fontsize=7)
-        _save(ax.figure, name)
-        for fit in res.fits:
-            f = fit.frame if fit.frame != "" else 0
-            tile = plotting.sphere_tile(fit, rec.frame(f), os.path.basename(res.path))
-            tiles[_tile_key(res.path, fit.frame, fit.sphere)] = tile
-            _keep_tile(out, _tile_key(res.path, fit.frame, fit.sphere), tile)
-        if rec.frames > 1 and res.fits:
-            _save(plotting.plot_time_series(res.fits), name.replace("_fit.png", "_series.png"))
-        rec.close()
-        return
-    fit = res.fits[0]
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    e = fit.edge
-    ax.plot(e.points[:, 0], e.points[:, 1], ".", ms=1.5, color="0.3", label="edge points (levelled)")
-    curve = fit.model_curve()
-    ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:red", lw=1.2,
-            label=f"XEC k={fit.k:.3g}±{fit.k_std:.2g}, w={fit.w:.4g}±{fit.w_std:.2g}")
-    ax.set_xlim(e.points[:, 0].min(), e.points[:, 0].max())
-    ax.set_aspect("equal")
-    ax.legend(fontsize=7)
-    _save(fig, name)
-
-
-def _save(fig, path):
-    plt = _pyplot()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-#: where the contact-sheet tiles of a run are kept (one small .npz per sphere), so that a
-#: run with --resume draws the spheres of the runs before it too
-TILES = "tiles"
-
-
-def _tile_key(path, frame, sphere) -> str:
-    """A tile's file name: a hash of the file (however its path is spelled), frame and sphere."""
-    from ..measure.batch import canonical
-    text = f"{canonical(path)}|{frame}|{sphere}"
-    return hashlib.sha1(text.encode()).hexdigest()[:16]
-
-
-def _keep_tile(out, key, tile):
-    """Write ``tile`` to ``out/tiles/<key>.npz`` (aside, then renamed: a torn write leaves none)."""
-    folder = os.path.join(out, TILES)
-    os.makedirs(folder, exist_ok=True)
-    tmp = os.path.join(folder, f".{key}.tmp.npz")
-    np.savez_compressed(tmp, image=np.clip(tile["image"] * 255, 0, 255).astype(np.uint8),
-                        curve=tile["curve"].astype(np.float32), label=np.array(tile["label"]),
-                        flagged=np.array(tile["flagged"]))
-    os.replace(tmp, os.path.join(folder, f"{key}.npz"))
-
-
-def _sheet_tiles(csv_path, out, this_run) -> list:
-    """The tiles of every sphere fitted in ``fits.csv``, in its order: this run's, and those
-    an earlier run kept in ``out/tiles`` (a run resumed); rows without a tile are left out."""
-    from ..records import read_table
-    if not os.path.exists(csv_path):
-        return list(this_run.values())
-    tiles, seen = [], set()
-    for row in read_table(csv_path):
-        if not row.get("k") or row.get("k") == "nan":
-            continue
-        key = _tile_key(row["file"], row.get("frame", ""), int(float(row.get("sphere") or 1)))
-        if key in seen:
-            continue
-        seen.add(key)
-        tile = this_run.get(key)
-        if tile is None:
-            try:
-                with np.load(os.path.join(out, TILES, f"{key}.npz")) as kept:
-                    tile = {"image": kept["image"].astype(np.float32) / 255, "curve": kept["curve"],
-                            "label": str(kept["label"]), "flagged": bool(kept["flagged"])}
-            except (OSError, ValueError, KeyError):
-                continue
-        tiles.append(tile)
-    return tiles
-
-
-def _contact_sheets(tiles, out):
-    """``contact_sheet.png`` (and ``contact_sheet-2.png``, ...) of every sphere fitted."""
-    if not tiles:
-        return
-    from .. import plotting
-    pages = [tiles[i:i + SHEET_TILES] for i in range(0, len(tiles), SHEET_TILES)]
-    for number, page in enumerate(pages, start=1):
-        title = (f"{len(tiles)} spheres fitted (every fit in fits.csv); flagged ones framed"
-                 + (f" (page {number} of {len(pages)})" if len(pages) > 1 else ""))
-        fig = plotting.plot_contact_sheet(page, title=title)
-        suffix = "" if number == 1 else f"-{number}"
-        _save(fig, os.path.join(out, f"contact_sheet{suffix}.png"))
 
 
 if __name__ == "__main__":

@@ -31,9 +31,10 @@ from ..records import Interrupted, Table, one_line, read_table
 IMAGE_SUFFIXES = (".png", ".tif", ".tiff", ".bmp", ".jpg", ".jpeg")
 FIELDS = ("file", "frame", "time_s", "sphere", "objects", "x_px", "y_px", "k", "k_std",
           "k_upper_95", "k_lower_95", "w", "w_std", "R0", "R0_std", "residual_rms", "noise", "misfit",
+          "bond", "bond_std", "young_angle", "young_angle_std",
           "n_points", "dropped_fraction", "contact_angle_left", "contact_angle_right",
           "pixel_size", "pixel_size_from", "K_Pa", "K_Pa_std", "K_Pa_upper_95", "K_Pa_lower_95", "W_N_per_m",
-          "W_std", "flags", "success", "message", "warnings")
+          "W_std", "gamma_N_per_m", "gamma_std", "flags", "success", "message", "warnings")
 
 
 @dataclass
@@ -179,7 +180,7 @@ def _fit_frames(rec, path, library, pixel_size, length_unit, options, done_frame
 
 def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_down=None,
              contact_mask_px=None, done_frames=(), on_rows=None, scene=None, channel=None,
-             z=None, frames=None) -> FileResult:
+             z=None, frames=None, bond=0.0, density_difference=None) -> FileResult:
     """Fit one file: an image (every object of every frame; ``pixel_size`` in units of
     ``length_unit`` metres, default: the file's ImageJ, OME or microscope metadata) or a
     CSV of edge points in that unit.  ``contact_mask_px``: see
@@ -187,11 +188,13 @@ def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_
     frames of a stack to skip; ``on_rows``: called with each frame's rows as they come;
     ``scene``, ``channel``, ``z``: of a microscope file (see
     :func:`~xec_nlp.measure.read.files.open_recording`); ``frames``: the frames of a stack
-    to fit (a slice, or text ``start:stop:step``; default all).  Bad input becomes an
-    error row, never an exception."""
+    to fit (a slice, or text ``start:stop:step``; default all); ``bond``,
+    ``density_difference``: gravity (see :func:`~xec_nlp.measure.fit.profile.fit_profile`;
+    ``bond="fit"`` fits the Bond number).  ``length_unit`` None: no scale, lengths in
+    pixels.  Bad input becomes an error row, never an exception."""
     from .fit.profile import fit_profile
     path = str(path)
-    options = {"gamma": gamma}
+    options = {"gamma": gamma, "bond": bond, "density_difference": density_difference}
     if contact_mask_px is not None:
         options["contact_mask_px"] = contact_mask_px
     try:
@@ -201,7 +204,8 @@ def fit_file(path, library, *, pixel_size=None, length_unit=1e-6, gamma=None, z_
                                   set(done_frames), on_rows,
                                   {"scene": scene, "channel": channel, "z": z}, frames)
         x, z = read_edge_csv(path)
-        fit = fit_profile(x, z, library, gamma=gamma, length_unit=length_unit, z_down=z_down)
+        fit = fit_profile(x, z, library, gamma=gamma, length_unit=length_unit, z_down=z_down,
+                          bond=bond, density_difference=density_difference)
     except Interrupted:
         raise
     except Exception as err:             # anything a file can do to a fit: its own row
