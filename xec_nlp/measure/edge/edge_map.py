@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..read.outline import outline_points
+from ..read.segment import load_image, quarter_turns, segment
 from .contact import contact_angles, side_angle
+from .glass import glass_shift
 from .levelled import LevelledEdge, level_edge
-from .glass import glass_moved, glass_shift
-from ..read.segment import contour_points, load_image, quarter_turns, segment
 
 
 @dataclass
@@ -136,7 +137,7 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     if turns:
         warnings.append(f"the glass runs along the {'left' if turns == 1 else 'right'} border: "
                         "the view is turned by 90 degrees to bring it to the bottom")
-    pts = frame_points(contour_points(g, obj, level) if traced is None else outline,
+    pts = frame_points(outline_points(g, obj, level, air_level) if traced is None else outline,
                        img.shape[0], pixel_size)
     if obj[0].any() and not needle:
         warnings.append(f"the object is clipped by the top border over {int(obj[0].sum())} px: "

@@ -19,15 +19,21 @@ here the frame is read as a whole:
    nothing under its top); the best is refined by least squares on those columns, then
    on the sub-pixel outline of the glass far from every object (its scatter there is
    the noise of the frame's edge).
-3. *Objects.*  The dark phase more than 2 px above the line falls apart into one
+3. *Objects.*  The dark phase more than 2 px above the line, with the edges darker
+   than the air around them read at their own level there (the glass band and its blur
+   not counted: a faint rim reaches down to the glass), falls apart into one
    piece per object.  Pieces lower than :data:`SPECK_HEIGHT_PX` (or 5 % of the
-   tallest) are dust, and their outline is left out of every sphere's edge.  Each
+   tallest), and pieces in the air no taller than that, are dust, and their outline is
+   left out of every sphere's edge.  Each
    other piece is an object: *cut* when it reaches the left or right border, the
    bottom one (the glass runs out of the frame under it) or the top one over more than
    half its width, *touching a neighbour* when its outline has two tops or its foot
    meets the next object's, *not on the glass* when its lowest point is more than 4 px
    above the line; these are reported, never fitted.  A top clipped over less than
    half the object's width is fitted on the edge that is seen, with a warning.
+   When the tallest whole object is a rim around an inside as bright as the air (a
+   transparent sphere), every object is closed against the glass band and filled, and
+   the outline is traced at each edge's own level (:mod:`~xec_nlp.measure.read.outline`).
 4. *Each sphere's edge* is the frame's outline between the midpoints to its
    neighbours (at most its own width beyond its foot), levelled on the frame's line
    (:func:`~xec_nlp.measure.edge.levelled.level_on_line`).
@@ -42,8 +48,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .segment import (_skimage, consensus_line, contour_points, fill_holes, phases, quarter_turns,
-                      sphere_level)
+from .edges import air_noise, edge_levels, is_rim
+from .outline import (
+    SKIRT_PX,
+    closed_on_glass,
+    refined_line,
+    rim_outline,
+    standing,
+    without_glass_blur,
+    without_specks,
+)
+from .segment import (
+    _skimage,
+    consensus_line,
+    contour_points,
+    fill_holes,
+    phases,
+    quarter_turns,
+    sphere_level,
+)
 
 #: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
 #: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
@@ -72,6 +95,8 @@ class FieldObject:
         Why it is not fitted (cut by a border, touching a neighbour, not on the
         glass); None for a sphere to fit.
     warnings : list of str
+    piece : int
+        Its label among the pieces above the glass (the reading's own bookkeeping).
     """
 
     columns: tuple
@@ -80,6 +105,7 @@ class FieldObject:
     height_px: float = 0.0
     refusal: str | None = None
     warnings: list = field(default_factory=list)
+    piece: int = field(default=0, repr=False)
 
 
 @dataclass
@@ -165,25 +191,6 @@ def _envelope(glass):
     return top
 
 
-def _refined(outline, line, objects_cols, cols):
-    """The line fitted to the sub-pixel glass outline away from every object, and its scatter."""
-    a, b = line
-    r, c = outline[:, 0], outline[:, 1]
-    away = np.ones(len(c), dtype=bool)
-    for c0, c1, margin in objects_cols:
-        away &= (c < c0 - margin) | (c > c1 + margin)
-    sigma = math.nan
-    for _ in range(3):
-        d = r - (a * c + b)
-        near = away & (np.abs(d) < 2.0)
-        if near.sum() < 20:
-            break
-        a, b = np.polyfit(c[near], r[near], 1)
-        d = r[near] - (a * c[near] + b)
-        sigma = 1.4826 * float(np.median(np.abs(d - np.median(d))))
-    return (float(a), float(b)), sigma
-
-
 def _two_tops(heights):
     """Whether an object's height profile has two tops (two objects merged): a dip
     between higher columns on both sides of it, deeper than 5 px and 15 % of the height
@@ -251,20 +258,39 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
         glass = solid == np.bincount(solid[glass]).argmax()
     line = consensus_line(np.arange(cols, dtype=float), _envelope(glass),
                           math.radians(max_tilt_deg), np.random.default_rng(rng))
-    filled = fill_holes(mask)
     rr = np.arange(rows)[:, None]
-    above = filled & (rr < (line[0] * np.arange(cols) + line[1])[None, :] - 2.0)
-    objects, specks = _objects(above, line, glass)
-    level, dark = sphere_level(g, glass, air, dark)
-    outline = contour_points(g, glass, level)
+    glass_rows = (line[0] * np.arange(cols) + line[1])[None, :]
+    # a faint rim's own level near the glass (the glass band's darker grey not counted):
+    # the rim reaches down to the glass and closes the sphere's inside against it
+    air_mask = ~mask & open_air
+    noise = air_noise(g, air_mask if air_mask.any() else ~mask)
+    clear = np.abs(_envelope(glass) - glass_rows[0]) <= 1.5         # the plain glass
+    gs = without_glass_blur(g, line, clear, air)
+    own, significant = edge_levels(gs, air, noise, exclude=rr >= glass_rows - SKIRT_PX)
+    mask = mask | (significant & (gs < own) & (rr < glass_rows - SKIRT_PX))
+    filled = fill_holes(mask)
+    above = filled & (rr < glass_rows - 2.0)
+    objects, specks, pieces = _objects(above, line, glass)
+    whole = [o for o in objects if o.refusal is None] or objects
+    tallest = max(whole, key=lambda o: o.height_px, default=None)
+    closed = closed_on_glass(mask, line, objects, pieces)
+    if tallest is not None and is_rim(g, standing(closed, line, pieces, tallest.piece), air):
+        # rims around insides as bright as the air: each closed against the glass band,
+        # every edge traced at its own level, the glass's grey as the dark one (no
+        # grey-glass shift: the glass is traced at its own step)
+        glass, outline, dark = rim_outline(g, gs, closed, line, air, noise, own)
+        level = 0.5 * (air + dark)
+    else:
+        level, dark = sphere_level(g, glass, air, dark)
+        outline = contour_points(g, glass, level)
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
     if not half_turned and not banded and np.argmax(sizes) == np.argmax(bottom):
         first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
-    line, sigma = _refined(outline, line, [(o.columns[0], o.columns[1],
+    line, sigma = refined_line(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)
-    outline = _without_specks(outline, line, specks)
+    outline = without_specks(outline, line, specks)
     fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
                 level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape,
                 first_phases=first, banded=banded)
@@ -306,13 +332,17 @@ def _objects(above, line, glass):
     tallest = max((f[2] for f in found), default=0.0)
     objects, specks = [], []
     for c0, c1, height, lowest, region, r0 in sorted(found, key=lambda f: f[0]):
-        if height < max(SPECK_HEIGHT_PX, 0.05 * tallest):
+        small = max(SPECK_HEIGHT_PX, 0.05 * tallest)
+        if height < small:
             specks.append((int(c0), int(c1 - 1)))
+            continue
+        if lowest > FLOATING_PX and height - lowest < small:      # dirt floating in the air
+            specks.append((int(c0), int(c1 - 1), int(r0), int(region.bbox[2] - 1)))
             continue
         rr, cc = region.coords[:, 0], region.coords[:, 1]
         top = int(np.argmin(rr))
         obj = FieldObject(columns=(int(c0), int(c1)), apex_px=(float(cc[top]), float(rr[top])),
-                          height_px=height)
+                          height_px=height, piece=int(region.label))
         heights = np.zeros(c1 - c0 + 1)
         np.maximum.at(heights, cc - c0, line[0] * cc + line[1] - rr)
         chord = int((rr == 0).sum())
@@ -337,16 +367,7 @@ def _objects(above, line, glass):
         if right.columns[0] - left.columns[1] < TOUCH_PX:
             for o in (left, right):
                 o.refusal = o.refusal or "touching a neighbour at the glass: their feet meet"
-    return objects, specks
-
-
-def _without_specks(outline, line, specks):
-    """The outline without the dust standing on the glass (its points above the line)."""
-    r, c = outline[:, 0], outline[:, 1]
-    drop = np.zeros(len(c), dtype=bool)
-    for c0, c1 in specks:
-        drop |= (c >= c0 - 3) & (c <= c1 + 3) & (r < line[0] * c + line[1] - 1.5)
-    return outline[~drop]
+    return objects, specks, labels
 
 
 def _territories(objects, cols):

@@ -3,13 +3,18 @@
 Room: *measurement* (images).  The only module that imports scikit-image (the
 optional extra ``[image]``).  Grey levels scaled by their 99.5 percentile;
 contrast detected from the top rows (air) unless ``inverted`` is given; uneven
-illumination divided out by a quadratic surface fitted to the air; the dark
-phase thresholded half-way between air and object, holes filled (the bright
-lensing spot inside a sphere), specks removed, a pipette or needle that reaches
+illumination divided out by a quadratic surface fitted to the open air (the bright
+pieces reaching the border without crossing an edge: not a transparent sphere's
+inside); the dark phase thresholded half-way between air and object, with every
+edge darker than half-way between the air and the darkest grey near it
+(:mod:`~xec_nlp.measure.read.edges`: a thin or faint rim around an inside as bright as
+the air), holes filled (the bright lensing spot inside a sphere), specks removed, a pipette or needle that reaches
 down from the top border cut off where it widens into the object; the largest
 dark component kept; its outline traced at sub-pixel precision by
 ``skimage.measure.find_contours`` on the lightly smoothed grey image, at the
-level half-way between the air and the *sphere's* grey (its upper part).  What
+level half-way between the air and the *sphere's* grey (its upper part); a rim
+around a bright inside (:func:`~xec_nlp.measure.read.edges.is_rim`) at every edge's own
+level instead (:mod:`~xec_nlp.measure.read.outline`).  What
 the outline means (glass, orientation, contact angles) is for
 :mod:`~xec_nlp.measure.edge.edge_map`.
 """
@@ -19,6 +24,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .edges import edge_mask, is_rim
 
 SMOOTH_PX = 1.0
 
@@ -226,7 +233,7 @@ def is_inverted(g, threshold) -> bool:
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
     if top_bright == bottom_bright:
         return not top_bright
-    count = (bright if top_bright else ~bright).sum(axis=0).astype(float)   # top phase
+    count = _open_top(g, bright if top_bright else ~bright, top_bright).sum(axis=0).astype(float)
     cols = np.arange(count.size, dtype=float)
     # a column all of one phase is an object cut by the top or bottom border, no band
     banded = np.where((count > 1) & (count < g.shape[0] - 1), count, np.nan)
@@ -252,6 +259,32 @@ def is_inverted(g, threshold) -> bool:
     return top_bright if top_bulges else bottom_bright
 
 
+def _open_top(g, top, top_bright):
+    """The top phase's pixels reached from the top border without crossing an edge of the
+    other phase's sign (:func:`edge_mask`): a transparent sphere's inside, as bright as the
+    air, is closed off by its rim and counts with the glass it stands on."""
+    from scipy import ndimage
+    gg = g if top_bright else g.max() - g
+    air = ndimage.binary_erosion(top, iterations=3)
+    air = air if air.sum() > 50 else top
+    gg = gg / _background(gg, air)
+    labels, _ = ndimage.label(top & ~edge_mask(gg, air))
+    reach = np.zeros(labels.max() + 1, dtype=bool)
+    reach[labels[0]] = True
+    reach[0] = False
+    return reach[labels]
+
+
+def _at_border(mask):
+    """The pieces of ``mask`` that reach the frame's border."""
+    from scipy import ndimage
+    labels, _ = ndimage.label(mask)
+    keep = np.zeros(labels.max() + 1, dtype=bool)
+    keep[np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])] = True
+    keep[0] = False
+    return keep[labels]
+
+
 def phases(img, inverted):
     """The smoothed, illumination-corrected grey image ``g``, the mask of the dark phase
     (specks removed, a needle cut off), whether the image was inverted, whether a needle
@@ -264,11 +297,28 @@ def phases(img, inverted):
         inverted = is_inverted(g, ski.filters.threshold_otsu(g))
     if inverted:
         g = 1.0 - g
-    air = g > ski.filters.threshold_otsu(g)
-    g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
+    # the air read from the frame's borders up: an inside brighter than the air (a
+    # transparent sphere's, a focal spot) is clipped to the air's grey, or Otsu's threshold
+    # would part it from the air and take the air for dark
+    depth = max(2, min(g.shape) // 50)
+    brightest = max(float(np.median(strip)) for strip in
+                    (g[:depth], g[-depth:], g[:, :depth], g[:, -depth:]))
+    air = bright = g > ski.filters.threshold_otsu(np.minimum(g, brightest))
+    lit = _background(g, ndimage.binary_erosion(air, iterations=3))
+    # the light fitted again to the open air alone: the bright pieces reaching the
+    # frame's border without crossing an edge (not the insides of transparent spheres,
+    # brighter than the air, which had raised the light around them)
+    open_air = _at_border(air & ~edge_mask(g / lit, air))
+    if open_air.sum() > 0.5 * air.sum():
+        air = open_air
+        lit = _background(g, ndimage.binary_erosion(air, iterations=3))
+    g = g / lit
     air_level = float(np.median(g[air]))
-    dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
-    mask = g < 0.5 * (air_level + dark_level)
+    dark_level = float(np.median(g[~bright])) if (~bright).any() else 0.0
+    # the dark phase, and the edges darker than the air around it: a thin or faint rim
+    # (a transparent sphere's) closes the object against the glass where the global
+    # threshold sees only the glass
+    mask = (g < 0.5 * (air_level + dark_level)) | edge_mask(g, air)
     mask, needle = _cut_needle(mask)
     mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
     if not mask.any():
@@ -311,6 +361,11 @@ def segment(img, inverted, known=None):
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
     obj = fill_holes(labels == np.argmax(sizes))
+    if is_rim(g, obj, air_level):       # the glass's grey (traced at its own level)
+        depth = max(2, obj.shape[0] // 100)
+        bottom = obj[-4 * depth:]
+        dark_level = float(np.median(g[-4 * depth:][bottom])) if bottom.any() else dark_level
+        return g, obj, 0.5 * (air_level + dark_level), inverted, needle, air_level, dark_level
     level, dark_level = sphere_level(g, obj, air_level, dark_level)
     return g, obj, level, inverted, needle, air_level, dark_level
 
@@ -328,4 +383,3 @@ def contour_points(g, obj, level):
     rows, cols = g.shape
     inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
     return pts[inside]
-
