@@ -103,8 +103,8 @@ def meniscus_problem(n: int = 100, terms=None, split: bool = False) -> NLP:
         # the body: under the meniscus up to D, then the cap's ball above D
         cap_moment = geometry.cap_moment(h, R)
         quantities["cap_moment"] = cap_moment
-        quantities["moment"] = (math.pi * ca.sum1(geometry.corrected_moment_terms(rho, z, end="free"))
-                                + cap_moment - geometry.ball_moment_below(h, R, z_d))
+        under_moment = math.pi * ca.sum1(geometry.corrected_moment_terms(rho, z, end="free"))
+        quantities["moment"] = under_moment + cap_moment - geometry.ball_moment_below(h, R, z_d)
     names, exprs = _term_expressions(terms, psym, quantities)
     c = h - R
     rel_sq = geometry.segment_lengths_sq(rho, z) * ca.DM((1.0 / (n * layout.fractions)) ** 2)
