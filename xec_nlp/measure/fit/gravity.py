@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ...model.params import STANDARD_GRAVITY, real_number
+from ..edge.contact import contact_angles
 from .objective import BOND_RANGE, W_RANGE
 
 #: a misfit is gravity's when freeing Bo (one re-solve at the Gauss-Newton Bo) lowers the
@@ -41,6 +42,21 @@ def bond_option(bond) -> tuple:
         raise ValueError(f"bond = {value:g} must lie in [{BOND_RANGE[0]:g}, {BOND_RANGE[1]:g}] "
                          "(the Bond number drho g R0^2 / gamma; negative: hanging), or be 'fit'")
     return value, False
+
+
+def liquid_start(edge, library):
+    """A drop's start ``(k, w, R0)``: the library's softest ``k``, the ``w`` of Young's law at
+    the edge's own contact angles (``w = 1 + cos theta``), the radius of the edge's volume.
+
+    A drop flattened by its weight looks much like a soft sphere flattened by adhesion,
+    which the library (solved without gravity) offers instead: from there a fit with
+    gravity ended in a minimum that missed the edge (a 110 degree drop of Bo = 0.6 fitted
+    66 degrees, misfit 4.3); None when the edge shows no contact angle."""
+    angles = [a for a in contact_angles(edge, 1e-9 * edge.R0_guess)[1] if math.isfinite(a)]
+    if not angles:
+        return None
+    w = 1.0 + math.cos(math.radians(float(np.mean(angles))))
+    return (float(library.ks.min()), min(max(w, W_RANGE[0]), W_RANGE[1]), float(edge.R0_guess))
 
 
 def young_angle(w, w_std) -> dict:

@@ -38,8 +38,8 @@ from .attempt import (DROP_LIMIT, K_LIQUID, MISFIT_LIMIT, capped_cost, fit_from,
                       on_library_edge, predicted, troubles, unmoved_fit)
 from .objective import W_RANGE, Objective, jacobian
 from .start import library_starts
-from .gravity import (GRAVITY_SHARE, bond_option, gravity_explains, tension_from_bond,
-                      young_angle)
+from .gravity import (GRAVITY_SHARE, bond_option, gravity_explains, liquid_start,
+                      tension_from_bond, young_angle)
 from .uncertainty import K_BOUND_RANGE, covariance, k_lower_bound, k_upper_bound
 
 
@@ -242,6 +242,9 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         others = 2
     else:
         starts = library_starts(edge, library, sq_w)
+        liquid = liquid_start(edge, library) if bond_free or bond else None
+        if liquid is not None:              # gravity: a drop first, the library's spheres after
+            starts = [liquid] + starts
         best = attempt(starts[0], bond=bond)
         others = None
     cap = max(6.0 * noise, 0.01 * edge.R0_guess)

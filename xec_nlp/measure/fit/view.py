@@ -52,6 +52,10 @@ EDGE_POSITION_PX = 0.35
 #: clean rendered views the glass's and the cap's scatter came out at 0.01-0.03 px, and
 #: the model's own discretisation then read as a misfit of 2-3)
 NOISE_FLOOR_PX = 0.05
+#: how far beyond its contact points the glass of a fit with gravity is kept [R0]: a
+#: goniometer's drop stands on a slab whose top is flat only near it (haze, texture, the
+#: slab's end); on OpenDrop's photograph the glass far off scattered by +-2 px
+GLASS_REACH_R0 = 0.5
 #: pixel sizes [m] an image fit accepts (a microscope's 0.1-0.3 um, a macro lens's
 #: 10 um): a size given in metres with the default unit um is 1e-13 m a pixel, and
 #: the fit then runs at a scale its pixel-based thresholds do not hold at (a steel
@@ -172,6 +176,11 @@ def fit_edge_map(emap: EdgeMap, library=None, *, gamma=None, length_unit=1e-6, m
     mask_px = max(contact_mask_px, CONTACT_MASK_GREY_PX) if grey and contact_mask_px else contact_mask_px
     radius = min(mask_px * pixel_size, CONTACT_MASK_R0 * full.R0_guess)
     gone = near_contacts(full, radius)
+    if bond == "fit" or bond:              # a drop on a slab: the glass beside it, not far off
+        far = full.on_substrate & (np.abs(full.points[:, 0] - full.axis)
+                                   > full.cap_radius + GLASS_REACH_R0 * full.R0_guess)
+        if (full.on_substrate & ~far).sum() >= 10:
+            gone |= far
     fit = fit_profile(None, None, library, gamma=gamma, length_unit=length_unit, model=model,
                       edge=subset(full, ~gone), warm_start=warm_start, bond=bond,
                       density_difference=density_difference,
