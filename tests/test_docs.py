@@ -140,3 +140,7 @@ def test_readme_stays_short_and_gives_the_two_commands():
     assert "python -m pytest -q -n 2 --dist loadfile tests" in text
     ci = (ROOT / ".ci" / "run").read_text()
     assert "python -m pytest -q -n 2 --dist loadfile tests" in ci
+    # the README's install of the test extras is CI's, so a user's run skips what CI's does
+    extras = re.compile(r'pip install[^\n]*-e "\.\[([a-z,]+)\]"')
+    assert extras.findall(text) and set(extras.findall(text)[0].split(",")) == \
+        set(extras.findall(ci)[0].split(",")), (extras.findall(text), extras.findall(ci))
