@@ -233,30 +233,45 @@ def is_inverted(g, threshold) -> bool:
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
     if top_bright == bottom_bright:
         return not top_bright
-    count = _open_top(g, bright if top_bright else ~bright, top_bright).sum(axis=0).astype(float)
+    top = bright if top_bright else ~bright
+    count = _open_top(g, top, top_bright).sum(axis=0).astype(float)          # top phase
+    # and the bottom one from the bottom border: the air's count falls by a whole sphere
+    # (a rim closes its inside off), the other's rises by as much for a dark body, by the
+    # rim alone for a transparent sphere (flat over a wide one: it passed for the band)
+    below = _open_top(g[::-1], ~top[::-1], not top_bright)[::-1].sum(axis=0).astype(float)
+    seen = [(d, is_top) for d, is_top in ((_departure(count, g.shape), True),
+                                          (_departure(below, g.shape), False)) if d is not None]
+    if seen:
+        d, is_top = max(seen, key=lambda s: abs(s[0]))
+        return top_bright if (d > 0) == is_top else bottom_bright
+    width = max(3, g.shape[1] // 50)
+    smooth = np.convolve(count, np.ones(width) / width, mode="valid")
+    end = max(width, 3, g.shape[1] // 12)           # the plain bands at the frame's sides
+    ends = (float(np.median(count[:end])), float(np.median(count[-end:])))
+    top_bulges = smooth.max() - max(ends) > min(ends) - smooth.min()
+    return top_bright if top_bulges else bottom_bright
+
+
+def _departure(count, shape):
+    """The signed sum of the departures of a phase's count per column from the plain
+    band's straight line (:func:`is_inverted`), None when no plain band is seen."""
     cols = np.arange(count.size, dtype=float)
     # a column all of one phase is an object cut by the top or bottom border, no band
-    banded = np.where((count > 1) & (count < g.shape[0] - 1), count, np.nan)
+    banded = np.where((count > 1) & (count < shape[0] - 1), count, np.nan)
     try:    # the plain band: the straight line most columns' counts lie on (any tilt)
         slope, icpt = consensus_line(cols, banded, math.radians(PLAIN_TILT_DEG),
                                      np.random.default_rng(0), below_penalty=0.0)
     except ValueError:
-        slope = icpt = None
-    end = max(3, g.shape[1] // 12)              # the frame's sides
-    if slope is not None:
-        resid = count - (slope * cols + icpt)
-        on, off = np.abs(resid) <= 2.0, np.abs(resid) > 3.0
-        # the glass, not a sphere's flat top: on the line at one side of the frame at
-        # least, or in two stretches apart (between spheres cut by both sides)
-        at_a_side = max(on[:end].mean(), on[-end:].mean()) > 0.5
-        if on.mean() >= PLAIN_SHARE and (at_a_side or _stretches(on) >= 2) and off.any():
-            return top_bright if resid[off].sum() > 0 else bottom_bright
-    width = max(3, g.shape[1] // 50)
-    smooth = np.convolve(count, np.ones(width) / width, mode="valid")
-    end = max(width, end)                           # the plain bands at the frame's sides
-    ends = (float(np.median(count[:end])), float(np.median(count[-end:])))
-    top_bulges = smooth.max() - max(ends) > min(ends) - smooth.min()
-    return top_bright if top_bulges else bottom_bright
+        return None
+    end = max(3, shape[1] // 12)              # the frame's sides
+    resid = count - (slope * cols + icpt)
+    on, off = np.abs(resid) <= 2.0, np.abs(resid) > 3.0
+    # the glass, not a sphere's flat top: on the line at one side of the frame at
+    # least, or in two stretches apart (between spheres cut by both sides)
+    at_a_side = max(on[:end].mean(), on[-end:].mean()) > 0.5
+    if on.mean() >= PLAIN_SHARE and (at_a_side or _stretches(on) >= 2) and off.any():
+        return float(resid[off].sum())
+    return None
 
 
 def _open_top(g, top, top_bright):
