@@ -126,6 +126,9 @@ def test_the_glass_side_comes_from_the_band_and_a_bright_rim_reads_inverted(libr
     fitted(image, truth, library, model, turned=2)
     fitted(image.max() - image, truth, library, model)
     fitted(image.max() - image, truth, library, model, turned=2)
+    image, truth = tr.one_sphere(1.0, R0_um=20.0, rim_contrast=0.25, snr=20, seed=0)
+    result = fitted(image, truth, library, model, turned=2)       # half the contrast, too
+    assert any("turned by 180 degrees" in w for w in result.fits[0].warnings), result.fits[0].warnings
 
 
 @pytest.mark.parametrize("kind", ["silhouette", "lensing"])

@@ -135,8 +135,9 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     if air_level - dark_level < 0.15 * air_level:
         warnings.append("low contrast between object and air")
     if turns:
-        warnings.append(f"the glass runs along the {'left' if turns == 1 else 'right'} border: "
-                        "the view is turned by 90 degrees to bring it to the bottom")
+        side = {1: "left", 2: "top", 3: "right"}[turns % 4]
+        warnings.append(f"the glass runs along the {side} border: the view is turned by "
+                        f"{180 if turns % 4 == 2 else 90} degrees to bring it to the bottom")
     pts = frame_points(outline_points(g, obj, level, air_level) if traced is None else outline,
                        img.shape[0], pixel_size)
     if obj[0].any() and not needle:

@@ -243,7 +243,8 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     if half_turned:
         turns = (turns + 2) % 4
         view = np.rot90(img, turns)
-        g, mask, inv, needle, air, dark = phases(view, inv)
+        turned = phases(view, inv)
+        g, mask, inv, needle, air, dark = turned
     rows, cols = mask.shape
     labels = ski.measure.label(mask)
     bottom = np.bincount(labels[-depth:].ravel(), minlength=labels.max() + 1)
@@ -274,7 +275,8 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     whole = [o for o in objects if o.refusal is None] or objects
     tallest = max(whole, key=lambda o: o.height_px, default=None)
     closed = closed_on_glass(mask, line, objects, pieces)
-    if tallest is not None and is_rim(g, standing(closed, line, pieces, tallest.piece), air):
+    rim = tallest is not None and is_rim(g, standing(closed, line, pieces, tallest.piece), air)
+    if rim:
         # rims around insides as bright as the air: each closed against the glass band,
         # every edge traced at its own level, the glass's grey as the dark one (no
         # grey-glass shift: the glass is traced at its own step)
@@ -287,6 +289,8 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     sizes[0] = 0
     if not half_turned and not banded and np.argmax(sizes) == np.argmax(bottom):
         first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
+    elif rim and not banded:    # a rim's outline, closed and traced here, in the turned view
+        first = (turns, turned if half_turned else seen, (glass, level, dark, outline))
     line, sigma = refined_line(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)
