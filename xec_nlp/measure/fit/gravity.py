@@ -19,7 +19,7 @@ import numpy as np
 
 from ...model.params import STANDARD_GRAVITY, real_number
 from ..edge.contact import contact_angles
-from .objective import BOND_RANGE, W_RANGE
+from .objective import BOND_RANGE, MAX_STEP, W_RANGE
 
 #: a misfit is gravity's when freeing Bo (one re-solve at the Gauss-Newton Bo) lowers the
 #: squared residuals by at least this share
@@ -99,13 +99,19 @@ def gravity_explains(obj, theta, r, J, free):
         return None
     cols = np.column_stack([J[:, free], (r_probe - r) / _BOND_PROBE])
     step, *_ = np.linalg.lstsq(cols, -r, rcond=None)
-    trial = np.array(theta, dtype=float)
-    trial[free] += step[:-1]
+    if not np.all(np.isfinite(step)):
+        return None
+    full = np.zeros(len(theta))
+    full[free] = step[:-1]
+    # the Levenberg-Marquardt's own largest steps in log k and log R0: an ill-conditioned
+    # step (a liquid's k, which the shape hardly fixes) would leave the model's range
+    full /= max(abs(full[0]) / MAX_STEP[0], abs(full[2]) / MAX_STEP[1], 1.0)
+    trial = np.array(theta, dtype=float) + full
     trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
     trial[6] = min(max(theta[6] + step[-1], BOND_RANGE[0]), BOND_RANGE[1])
     try:
         r_trial, sol, *_ = obj(trial)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, ArithmeticError):
         return None
     if not sol.success or not r_trial @ r_trial <= (1.0 - GRAVITY_SHARE) * (r @ r):
         return None

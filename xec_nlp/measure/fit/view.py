@@ -147,7 +147,7 @@ def fit_image(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         "one sphere; fit every sphere of a field with fit_field (xec_nlp.fit_field)")
     if several and sum(obj.refusal is None for obj in fld.objects) > 1:
         raise ValueError(several)
-    known = fld.first_phases if fld is not None else None
+    known = fld.first_phases if fld is not None and not fld.banded else None
     try:
         emap = edges_from_image(img, pixel_size, inverted=inverted, z_down=z_down, _phases=known)
     except ValueError as err:
