@@ -268,10 +268,15 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     clear = np.abs(_envelope(glass) - glass_rows[0]) <= 1.5         # the plain glass
     gs = without_glass_blur(g, line, clear, air)
     own, significant = edge_levels(gs, air, noise, exclude=rr >= glass_rows - SKIRT_PX)
-    mask = mask | (significant & (gs < own) & (rr < glass_rows - SKIRT_PX))
-    filled = fill_holes(mask)
-    above = filled & (rr < glass_rows - 2.0)
-    objects, specks, pieces = _objects(above, line, glass)
+    edged = mask | (significant & (gs < own) & (rr < glass_rows - SKIRT_PX))
+    # edges join the dark phase unless that finds fewer whole objects: a thin rim's sphere
+    # needs them, a photograph's drop (haze, needle) they cut into pieces (all were refused)
+    plain = _objects(fill_holes(mask) & (rr < glass_rows - 2.0), line, glass)
+    with_edges = _objects(fill_holes(edged) & (rr < glass_rows - 2.0), line, glass)
+    if sum(o.refusal is None for o in with_edges[0]) >= sum(o.refusal is None for o in plain[0]):
+        mask, (objects, specks, pieces) = edged, with_edges
+    else:
+        objects, specks, pieces = plain
     whole = [o for o in objects if o.refusal is None] or objects
     tallest = max(whole, key=lambda o: o.height_px, default=None)
     closed = closed_on_glass(mask, line, objects, pieces)

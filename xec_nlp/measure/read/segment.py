@@ -3,12 +3,12 @@
 Room: *measurement* (images).  The only module that imports scikit-image (the
 optional extra ``[image]``).  Grey levels scaled by their 99.5 percentile;
 contrast detected from the top rows (air) unless ``inverted`` is given; uneven
-illumination divided out by a quadratic surface fitted to the open air (the bright
-pieces reaching the border without crossing an edge: not a transparent sphere's
-inside); the dark phase thresholded half-way between air and object, with every
-edge darker than half-way between the air and the darkest grey near it
-(:mod:`~xec_nlp.measure.read.edges`: a thin or faint rim around an inside as bright as
-the air), holes filled (the bright lensing spot inside a sphere), specks removed, a pipette or needle that reaches
+illumination divided out by a quadratic surface fitted to the air (an inside
+brighter than the air clipped to the air's grey before Otsu's threshold); the dark
+phase thresholded half-way between air and object (the edges of a thin or faint rim,
+:mod:`~xec_nlp.measure.read.edges`, join it in
+:func:`~xec_nlp.measure.read.field.read_field`), holes filled (the bright
+lensing spot inside a sphere), specks removed, a pipette or needle that reaches
 down from the top border cut off where it widens into the object; the largest
 dark component kept; its outline traced at sub-pixel precision by
 ``skimage.measure.find_contours`` on the lightly smoothed grey image, at the
@@ -290,16 +290,6 @@ def _open_top(g, top, top_bright):
     return reach[labels]
 
 
-def _at_border(mask):
-    """The pieces of ``mask`` that reach the frame's border."""
-    from scipy import ndimage
-    labels, _ = ndimage.label(mask)
-    keep = np.zeros(labels.max() + 1, dtype=bool)
-    keep[np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])] = True
-    keep[0] = False
-    return keep[labels]
-
-
 def phases(img, inverted):
     """The smoothed, illumination-corrected grey image ``g``, the mask of the dark phase
     (specks removed, a needle cut off), whether the image was inverted, whether a needle
@@ -318,22 +308,15 @@ def phases(img, inverted):
     depth = max(2, min(g.shape) // 50)
     brightest = max(float(np.median(strip)) for strip in
                     (g[:depth], g[-depth:], g[:, :depth], g[:, -depth:]))
-    air = bright = g > ski.filters.threshold_otsu(np.minimum(g, brightest))
-    lit = _background(g, ndimage.binary_erosion(air, iterations=3))
-    # the light fitted again to the open air alone: the bright pieces reaching the
-    # frame's border without crossing an edge (not the insides of transparent spheres,
-    # brighter than the air, which had raised the light around them)
-    open_air = _at_border(air & ~edge_mask(g / lit, air))
-    if open_air.sum() > 0.5 * air.sum():
-        air = open_air
-        lit = _background(g, ndimage.binary_erosion(air, iterations=3))
-    g = g / lit
+    air = g > ski.filters.threshold_otsu(np.minimum(g, brightest))
+    g = g / _background(g, ndimage.binary_erosion(air, iterations=3))
     air_level = float(np.median(g[air]))
-    dark_level = float(np.median(g[~bright])) if (~bright).any() else 0.0
-    # the dark phase, and the edges darker than the air around it: a thin or faint rim
-    # (a transparent sphere's) closes the object against the glass where the global
-    # threshold sees only the glass
-    mask = (g < 0.5 * (air_level + dark_level)) | edge_mask(g, air)
+    dark_level = float(np.median(g[~air])) if (~air).any() else 0.0
+    # (the edges darker than the air around them, a thin or faint rim's, join the dark
+    # phase in read_field, where a whole field is seen: here they cut a photograph's
+    # drop, hazy and textured, into pieces, and a light fitted to the open air alone
+    # lost pyDSA's contact)
+    mask = g < 0.5 * (air_level + dark_level)
     mask, needle = _cut_needle(mask)
     mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
     if not mask.any():
