@@ -6,8 +6,9 @@ the script reads them from a folder given on the command line (default
 
     python -m scripts.reports.real_images [FOLDER] [--md PAGE]
 
-A second table fits each photograph with ``fit_field`` at 2 um a pixel (none states
-its size; the fitted k scales with it, w and the flags do not).
+A second table fits each photograph with ``fit_field`` in pixels (none states its
+scale), without gravity and with the Bond number fitted; ``--overlays FOLDER`` draws each
+fit with gravity over its photograph.
 """
 import argparse
 import os
@@ -36,6 +37,7 @@ def main(argv=None):
     ap = add_markdown_option(argparse.ArgumentParser())
     ap.add_argument("folder", nargs="?", default=os.path.join(os.path.dirname(__file__), "..", "..",
                                                              "..", "shared", "real-images"))
+    ap.add_argument("--overlays", metavar="FOLDER", help="write an overlay PNG per photograph")
     args = ap.parse_args(argv)
     if not os.path.isdir(args.folder):
         print(f"no folder {args.folder}: nothing to do")
@@ -43,7 +45,7 @@ def main(argv=None):
     warnings.simplefilter("ignore")
     with markdown_output(args.md, "scripts.reports.real_images"):
         _edge_maps(args.folder)
-        _fits(args.folder)
+        _fits(args.folder, args.overlays)
     return 0
 
 
@@ -71,32 +73,49 @@ def _edge_maps(folder):
         print(f"| {name} | {pub} | {got} | {diff} | {per} | {shift} | {dt:.2f} | {warn[:160]} |")
 
 
-def _fits(folder, pixel_size=2.0):
+def _fits(folder, overlays=None):
+    """Each photograph fitted at 1 pixel a pixel (none states its scale: lengths in pixels,
+    ``length_unit=None``) without gravity and with the Bond number fitted."""
     library = default_library(verbose=False)
-    print(f"\nFits at {pixel_size:g} um a pixel (default library):\n")
-    print("| photo | k | w (Young angle) | misfit | noise: cap top / glass [px] | flags | time [s] |")
-    print("|---|---|---|---|---|---|---|")
-    for name in PUBLISHED:
+    print("\nFits in pixels (default library), without gravity (Bo = 0) and with the Bond "
+          "number fitted (`bond=\"fit\"`); Young angle arccos(w - 1):\n")
+    print("| photo | published [deg] | Bo = 0: Young angle [deg] | misfit | flags | "
+          "Bo fitted: Young angle [deg] | Bo | misfit | flags | k (Bo fitted) | time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, (ref, source) in PUBLISHED.items():
         path = os.path.join(folder, name)
         if not os.path.exists(path):
             continue
-        t0 = time.perf_counter()
-        try:
-            view = fit_field(path, pixel_size, library)
-        except ValueError as err:
-            print(f"| {name} | not fitted: {str(err)[:120]} | | | | | |")
-            continue
-        dt = time.perf_counter() - t0
-        for s in view.spheres:
-            f = s.fit
-            if f is None:
-                print(f"| {name} #{s.sphere} | refused: {s.reason} | | | | | |")
+        pub = source if ref is None else f"{ref[0]:.1f} / {ref[1]:.1f}"
+        cells, t0 = [], time.perf_counter()
+        for bond in (0.0, "fit"):
+            try:
+                view = fit_field(path, 1.0, library, length_unit=None, bond=bond)
+            except ValueError as err:
+                cells.append(f"not fitted: {str(err)[:100]} | | ")
                 continue
-            k = f.k_text(3)
-            angle = np.degrees(np.arccos(np.clip(f.w - 1, -1, 1)))
-            print(f"| {name} | {k} | {f.w:.3f} ± {f.w_std:.2g} ({angle:.1f} deg) | {f.misfit:.2f} | "
-                  f"{f.edge.top_noise / pixel_size:.2f} / {f.edge.noise / pixel_size:.2f} | "
-                  f"{' '.join(f.flags) or '-'} | {dt:.1f} |")
+            f = next((s.fit for s in view.spheres if s.fit is not None), None)
+            if f is None:
+                cells.append("refused: " + "; ".join(s.reason or "" for s in view.spheres)[:100]
+                             + " | | ")
+                continue
+            angle = f"{f.young_angle:.1f} ± {f.young_angle_std:.1f}"
+            bo = "" if bond == 0.0 else f" | {f.bond:.3f} ± {f.bond_std:.2g}"
+            cells.append(f"{angle}{bo} | {f.misfit:.2f} | {' '.join(f.flags) or '-'}")
+            if bond == "fit":
+                cells.append(f.k_text(3))
+                if overlays:
+                    _overlay(view, path, os.path.join(overlays, name.rsplit(".", 1)[0] + ".png"))
+        print(f"| {name} | {pub} | " + " | ".join(cells) + f" | {time.perf_counter() - t0:.1f} |")
+
+
+def _overlay(view, path, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    from xec_nlp import plotting
+    ax = plotting.plot_field(view, image=path)
+    ax.figure.savefig(out, dpi=110)
+    matplotlib.pyplot.close(ax.figure)
 
 
 if __name__ == "__main__":
