@@ -319,6 +319,24 @@ def test_xec_fit_reads_the_pixel_size_of_imagej_and_ome_tiffs(library, tmp_path)
     assert row["pixel_size_from"] == "given" and abs(float(row["R0"]) / 20.0 - 1) < 0.01
 
 
+def test_a_contact_sheet_tile_draws_the_outline_that_was_fitted(library, model, tmp_path):
+    """The tile shows the traced edge points under the model's curve: they lie on it (a
+    right reading) within a pixel of the crop for most points."""
+    from xec_nlp import plotting
+    img, _ = syn.render_side_view(truth(3.0, 1.8), 20.0, 0.25, rng=4)
+    fit = xec_nlp.fit_image(img, 0.25, library, model=model)
+    tile = plotting.sphere_tile(fit, img, "view")
+    outline, curve = tile["outline"], tile["curve"][np.isfinite(tile["curve"][:, 0])]
+    assert len(outline) > 100
+    cap = outline[outline[:, 1] < curve[:, 1].max() - 3]      # above the glass (rows down)
+    near = np.min(np.hypot(cap[:, None, 0] - curve[None, :, 0],
+                           cap[:, None, 1] - curve[None, :, 1]), axis=1)
+    assert len(cap) > 50 and np.mean(near < 1.0) > 0.95, np.percentile(near, [50, 90])
+    fig = plotting.plot_contact_sheet([tile, tile])
+    fig.savefig(tmp_path / "sheet.png")
+    assert any(len(line.get_xydata()) == len(outline) for line in fig.axes[0].lines)
+
+
 def test_fit_image_on_a_field_says_how_many_objects_and_names_fit_field(library, model):
     """A view of four spheres given to fit_image (one sphere) is refused with the count and
     the call to use; fit_field fits its whole spheres."""

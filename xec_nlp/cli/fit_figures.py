@@ -105,7 +105,9 @@ def _keep_tile(out, key, tile):
     os.makedirs(folder, exist_ok=True)
     tmp = os.path.join(folder, f".{key}.tmp.npz")
     np.savez_compressed(tmp, image=np.clip(tile["image"] * 255, 0, 255).astype(np.uint8),
-                        curve=tile["curve"].astype(np.float32), label=np.array(tile["label"]),
+                        curve=tile["curve"].astype(np.float32),
+                        outline=np.asarray(tile["outline"], dtype=np.float32).reshape(-1, 2),
+                        label=np.array(tile["label"]),
                         flagged=np.array(tile["flagged"]))
     os.replace(tmp, os.path.join(folder, f"{key}.npz"))
 
@@ -129,6 +131,7 @@ def sheet_tiles(csv_path, out, this_run) -> list:
             try:
                 with np.load(os.path.join(out, TILES, f"{key}.npz")) as kept:
                     tile = {"image": kept["image"].astype(np.float32) / 255, "curve": kept["curve"],
+                            "outline": kept["outline"] if "outline" in kept else np.zeros((0, 2)),
                             "label": str(kept["label"]), "flagged": bool(kept["flagged"])}
             except (OSError, ValueError, KeyError):
                 continue

@@ -186,8 +186,10 @@ def _stacked_labels(ax, labels, fontsize=7, gap_pt=11):
 
 
 def sphere_tile(fit, image, name="", max_px=160):
-    """A small crop of ``image`` around one fitted sphere with its model curve in crop
-    pixels, and a label (``name``: the file's, say), for :func:`plot_contact_sheet`."""
+    """A small crop of ``image`` around one fitted sphere with its model curve and the
+    outline that was fitted (the traced edge points) in crop pixels, and a label (``name``:
+    the file's, say), for :func:`plot_contact_sheet`: a person sees at a glance whether a
+    thin rim or a dark body was read right."""
     img = _turned(image, fit.edge_map.rotation)
     curve = _fit_curve_px(fit)
     levelled = fit.model_curve()
@@ -204,11 +206,16 @@ def sphere_tile(fit, image, name="", max_px=160):
     crop = img[r0:r1:step, c0:c1:step].astype(np.float32)
     inside = (curve[:, 0] >= c0) & (curve[:, 0] < c1) & (curve[:, 1] >= r0) & (curve[:, 1] < r1)
     line = np.where(inside[:, None], (curve - [c0, r0]) / step, np.nan)
+    traced = fit.edge_map.to_pixels(fit.edge.to_input_frame(fit.edge.points))
+    seen = ((traced[:, 0] >= c0) & (traced[:, 0] < c1) & (traced[:, 1] >= r0)
+            & (traced[:, 1] < r1))
+    outline = (traced[seen] - [c0, r0]) / step
     flags = "\n".join(textwrap.wrap(", ".join(fit.flags), 26))     # a tile's width a line
     frame = f" f{fit.frame}" if fit.frame != "" else ""
     label = (f"{_short(name, 22)} #{fit.sphere}{frame}\nk {fit.k_text(3)}\nw {fit.w:.3f}"
              + (f"\n[{flags}]" if flags else ""))
-    return {"image": crop, "curve": line, "label": label, "flagged": bool(flags)}
+    return {"image": crop, "curve": line, "outline": outline, "label": label,
+            "flagged": bool(flags)}
 
 
 def plot_contact_sheet(tiles, title=None, columns=8):
@@ -222,6 +229,8 @@ def plot_contact_sheet(tiles, title=None, columns=8):
         ax.set_axis_off()
     for ax, tile in zip(axs.ravel(), tiles):
         ax.imshow(tile["image"], cmap="gray", vmin=0, vmax=1)
+        if len(tile.get("outline", ())):     # the outline fitted, under the model's curve
+            ax.plot(tile["outline"][:, 0], tile["outline"][:, 1], ",", color="tab:cyan")
         ax.plot(tile["curve"][:, 0], tile["curve"][:, 1], "-", color="tab:red", lw=0.7)
         ax.set_title(tile["label"], fontsize=5.5, color="tab:purple" if tile["flagged"] else "black")
         if tile["flagged"]:
