@@ -52,6 +52,26 @@ def test_mm_drops_fit_their_young_angle_and_bond_number(theta, bond, library, mo
     assert abs(fit.R0 / truth["drops"][0]["R0_px"] - 1) < 0.01
 
 
+@pytest.mark.parametrize("layout", [
+    dict(drops=[{"theta": 80.0, "bond": 0.4}], shape=(480, 800), needle="above", tilt_deg=2.0,
+         haze_width=8.0),
+    dict(drops=[{"theta": 70.0, "bond": 0.3}, {"theta": 100.0, "bond": 0.3}], shape=(480, 1300)),
+], ids=["slab on a stage, its corner in view, needle, 2 deg tilt, haze", "two drops on one slab"])
+def test_goniometer_layouts_fit_each_drop(layout, library, model):
+    """The photograph a goniometer takes: a dark slab standing on a lower stage (two flat
+    lines across the frame, the slab's corner inside it), a grey haze where they meet, a
+    needle above the drop, a tilt; or two drops on one slab.  Each drop is found on the
+    slab's top and fitted to its angle and Bond number."""
+    drops = layout.pop("drops")
+    img, _ = goniometer.render(drops, R0_px=110.0, seed=1, **layout)
+    view = xec_nlp.fit_field(img, 1.0, library, model=model, length_unit=None, bond="fit")
+    fits = [s.fit for s in view.spheres if s.fit is not None]
+    assert len(fits) == len(drops), [s.reason for s in view.spheres]
+    for fit, drop in zip(sorted(fits, key=lambda f: f.edge_map.contact_points[0][0]), drops):
+        assert abs(fit.young_angle - drop["theta"]) < 0.5, (fit.young_angle, drop)
+        assert abs(fit.bond / drop["bond"] - 1) < 0.05, (fit.bond, drop)
+
+
 def test_a_flattened_drop_fitted_without_gravity_says_to_fit_it(library, model):
     """Bo = 0 (the default) on a drop of Bo = 1: the model misses the edge, and the fit
     says that gravity explains the miss and how to fit it."""
