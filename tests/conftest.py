@@ -6,6 +6,15 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+@pytest.fixture(scope="session")
+def field_library():
+    """The profile library of the field and transparent-sphere tests (25 k x 11 w at n = 100),
+    built once per test process."""
+    from xec_nlp.measure.fit import library as lib_mod
+    return lib_mod.build_library(np.geomspace(0.05, 500, 25),
+                                 [0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.85, 1.98], n=100)
+
+
 @pytest.fixture
 def textured_band():
     """A function: a rendered view with bright streaks in its glass band (test_measure's

@@ -22,9 +22,8 @@ GAMMA, K_PA, W = 0.05, 6000.0, 1.8 * 0.05          # one material: k = K R0 / ga
 
 
 @pytest.fixture(scope="module")
-def library():
-    return lib_mod.build_library(np.geomspace(0.05, 500, 25),
-                                 [0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.85, 1.98], n=100)
+def library(field_library):
+    return field_library
 
 
 @pytest.fixture(scope="module")

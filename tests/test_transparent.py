@@ -14,16 +14,14 @@ import numpy as np
 import pytest
 
 import xec_nlp
-from tests.independent import transparent as tr
-from xec_nlp.measure.fit import library as lib_mod
+from independent import transparent as tr
 
 pytest.importorskip("skimage")
 
 
 @pytest.fixture(scope="module")
-def library():
-    return lib_mod.build_library(np.geomspace(0.05, 500, 25),
-                                 [0.1, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3, 1.5, 1.7, 1.85, 1.98], n=100)
+def library(field_library):
+    return field_library
 
 
 @pytest.fixture(scope="module")
