@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import xec_nlp
+from tolerances import within
 from xec_nlp.measure.fit import library as lib_mod
 from xec_nlp.testing import synthetic as syn
 pytest.importorskip("skimage")
@@ -33,14 +34,6 @@ def model():
 
 def truth(k, w, **kw):
     return xec_nlp.solve_xec(k, w, b=B_OVER_K * k, n=400, **kw).profile
-
-
-def within(fit, k, w, R0, k_tol=0.10, w_tol=0.02, R0_tol=0.01):
-    """The issue's tolerances, or an error within 2.5 sigma with sigma at most 2.5x them."""
-    def ok(value, std, true, tol):
-        return abs(value - true) < tol or (abs(value - true) <= 2.5 * std and std <= 2.5 * tol)
-    return (ok(fit.k, fit.k_std, k, k_tol * k) and ok(fit.w, fit.w_std, w, w_tol)
-            and ok(fit.R0, fit.R0_std, R0, R0_tol * R0))
 
 
 def layout(radii, gaps, first=None, px=0.4):
