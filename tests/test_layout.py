@@ -19,7 +19,7 @@ import xec_nlp
 from xec_nlp._compat import MOVED, XECDeprecationWarning
 
 PACKAGE = pathlib.Path(xec_nlp.__file__).parent
-RANKS = {"_version": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "workers": 0, "model": 1, "transcribe": 2,
+RANKS = {"_version": 0, "_threads": 0, "cache": 0, "progress": 0, "store": 0, "records": 0, "workers": 0, "model": 1, "transcribe": 2,
          "solve": 3, "analyse": 4, "measure": 5, "plotting": 5, "testing": 5, "cli": 6, "_compat": 7}
 #: the stages of the measurement room, in the order the data walks them (a stage imports
 #: only its own and earlier ones)
@@ -184,7 +184,7 @@ def test_the_layer_check_sees_a_circle_and_an_upward_import():
     modules = _modules()
     graph = {name: _imports(name, path, modules) for name, path in modules.items()}
     assert "xec_nlp.model.terms" in graph["xec_nlp.transcribe.profile"]
-    assert "xec_nlp.solve.xec_model" in graph["xec_nlp.measure.fit.profile"]
+    assert "xec_nlp.solve.api" in graph["xec_nlp.measure.fit.profile"]
     assert _rank("xec_nlp.model.params") < _rank("xec_nlp.solve.api")
 
 

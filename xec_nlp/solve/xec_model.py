@@ -22,6 +22,7 @@ from ..model.params import Params
 from ..model.solution import Solution
 from ..model.terms import has_gravity, model_terms, with_gravity
 from ..transcribe import kernels, starts
+from . import sensitivity
 from ..transcribe.nlp import MIN_SEGMENTS, NLP
 from ..transcribe.profile import DEFAULT_CONTACT_POWER, mesh_fractions, xec_layout, xec_problem
 from .ipopt import COLD_OPTIONS, STEP_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options
@@ -112,8 +113,10 @@ class XECModel:
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
         nlp = xec_problem(self.n, self.grading, self.terms, self.contact_power)
-        return CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
-                           "xec_warm", self.hessian)
+        compiled = CompiledNLP(nlp, _ipopt_options({**COLD_OPTIONS, **WARM_OPTIONS}, self.options),
+                               "xec_warm", self.hessian)
+        sensitivity.evaluator(nlp, self.hessian)   # the KKT blocks, built with the model
+        return compiled
 
     @functools.cached_property
     def _step(self) -> CompiledNLP:
@@ -218,6 +221,24 @@ class XECModel:
             sol.notes.append(f"the profile folds ({fold_text()}); its energy may lie below the true "
                              f"one: refine the mesh")
         return _finish(sol, raise_on_failure)
+
+    def profile_derivatives(self, solution: Solution, gravity: bool = False) -> dict:
+        """Derivatives of ``solution``'s profile [R0] in each parameter of the model's NLP,
+        ``{name: (n + 1, 2) array}`` (``k, w, s, b`` and, on the model with gravity,
+        ``bond, bond_fluid``), by the implicit function theorem on its KKT system
+        (:mod:`~xec_nlp.solve.sensitivity`; no solve, nothing built).  ``gravity``: take
+        them on the twin with gravity even at ``Bo = 0`` (a fit that frees the Bond
+        number).  Raises ``numpy.linalg.LinAlgError`` where the KKT matrix is singular and
+        ValueError for a solution of another mesh."""
+        model = (self._gravity_model if (gravity or solution.params.gravity) and not self.gravity
+                 else self)
+        nlp = model.nlp
+        if solution.x.size != nlp.nx or solution.method != "profile":
+            raise ValueError(f"profile_derivatives: the solution is not one of this model's mesh "
+                             f"(n = {self.n}, a profile solve)")
+        dx, _ = sensitivity.solution_derivatives(nlp, solution, _param_vector(nlp, solution.params),
+                                                 model.hessian)
+        return {name: nlp.profile(dx[:, j]) for j, name in enumerate(nlp.param_names)}
 
     def _is_step(self, ws: Solution | None) -> bool:
         """A start from a solution of this very mesh: the step solver's job."""

@@ -134,7 +134,7 @@ class NLP:
     areas: ca.Function | None = None
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
-        if name in ("layout", "_derivatives", "hessian_split", "areas"):
+        if name in ("layout", "_derivatives", "_kkt_blocks", "hessian_split", "areas"):
             raise AttributeError(name)
         return getattr(self.layout, name)
 
@@ -184,6 +184,32 @@ class NLP:
                                    [hess_lag(X, P, LF, LG) + profile(X, P, LF, LG)], *names)
         self.__dict__.setdefault("hessian_path", {})[mode] = "compiled" if compiled else "sx"
         cache[mode] = {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
+        return cache[mode]
+
+    def kkt_blocks(self, hessian: str = "auto") -> ca.Function:
+        """The blocks of the KKT system at a point, one Function (built once per
+        ``hessian`` mode, from the same derivative Functions ``nlpsol`` is handed):
+        ``(x, p, lam_g) -> (H, J, L_xp, g_p, g, grad_f, L_p)``, all dense: the Hessian of
+        the Lagrangian ``L = f + lam_g^T g`` (both triangles), the constraint Jacobian,
+        ``d grad_x L / d p``, ``d g / d p``, ``g``, ``grad f`` and ``d L / d p``.  What
+        the implicit-function derivatives of a solution need (:mod:`xec_nlp.solve.sensitivity`)
+        and the landscape's queries (:mod:`xec_nlp.analyse.landscape`)."""
+        cache = self.__dict__.setdefault("_kkt_blocks", {})
+        mode = kernels.hessian_mode(hessian)
+        if mode not in cache:
+            der = self.derivatives(hessian)
+            X, P = ca.MX.sym("x", self.x.numel()), ca.MX.sym("p", self.p.numel())
+            LG = ca.MX.sym("lam_g", self.g.numel())
+            g, J = der["jac_g"](X, P)
+            f, grad_f = der["grad_f"](X, P)
+            triu = der["hess_lag"](X, P, 1.0, LG)
+            grad_L = grad_f + ca.mtimes(J.T, LG)
+            lag = f + ca.dot(LG, g)
+            outs = [triu + ca.triu(triu, False).T, J, ca.jacobian(grad_L, P), ca.jacobian(g, P), g,
+                    grad_f, ca.jacobian(lag, P).T]
+            cache[mode] = ca.Function("kkt_blocks", [X, P, LG], [ca.densify(o) for o in outs],
+                                      ["x", "p", "lam_g"],
+                                      ["H", "J", "L_xp", "g_p", "g", "grad_f", "L_p"])
         return cache[mode]
 
 

@@ -101,11 +101,18 @@ def gravity_explains(obj, theta, r, J, free):
     step, *_ = np.linalg.lstsq(cols, -r, rcond=None)
     if not np.all(np.isfinite(step)):
         return None
+    if free[0] and abs(step[0]) > MAX_STEP[0]:
+        # a liquid's k, which the shape hardly fixes: its step held at the Levenberg-
+        # Marquardt's largest and the others taken for it (scaling them all by it froze them)
+        held = math.copysign(MAX_STEP[0], step[0])
+        rest, *_ = np.linalg.lstsq(cols[:, 1:], -r - cols[:, 0] * held, rcond=None)
+        step = np.concatenate([[held], rest])
+        if not np.all(np.isfinite(step)):
+            return None
     full = np.zeros(len(theta))
     full[free] = step[:-1]
-    # the Levenberg-Marquardt's own largest steps in log k and log R0: an ill-conditioned
-    # step (a liquid's k, which the shape hardly fixes) would leave the model's range
-    full /= max(abs(full[0]) / MAX_STEP[0], abs(full[2]) / MAX_STEP[1], 1.0)
+    # the Levenberg-Marquardt's own largest step in log R0
+    full /= max(abs(full[2]) / MAX_STEP[1], 1.0)
     trial = np.array(theta, dtype=float) + full
     trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
     trial[6] = min(max(theta[6] + step[-1], BOND_RANGE[0]), BOND_RANGE[1])

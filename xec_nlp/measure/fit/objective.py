@@ -26,6 +26,11 @@ SOLVED = (0, 1, 6)
 BOND_RANGE = (-1.0, 10.0)
 #: the adhesion a fit may reach: 0.02 is a contact angle of 169 degrees, 1.998 of 2.6
 W_RANGE = (0.02, 1.998)
+#: the k a fit may reach: far beyond where the shape tells k from the liquid's (a k below
+#: 1e-2 is reported as a bound) and the rigid sphere's; in between the profile hardly moves
+#: with k, and an exact Jacobian's log k column vanishes (its steps ran to k = 1e-33)
+K_RANGE = (1e-6, 1e9)
+LOG_K_RANGE = (math.log(K_RANGE[0]), math.log(K_RANGE[1]))
 SUBSTRATE_REACH = 50.0   # the glass line in the model extends this far [R0]
 
 
@@ -34,14 +39,16 @@ def extended(profile, reach=SUBSTRATE_REACH):
     return np.vstack([[profile[0, 0] + reach, 0.0], profile])
 
 
-def project(points: np.ndarray, polyline: np.ndarray, gradient=False):
+def project(points: np.ndarray, polyline: np.ndarray, gradient=False, feet=False):
     """Signed distance of each point ``(N, 2)`` to a polyline ``(M, 2)`` and
     the arclength of its foot point.  The sign is positive on the right of the
     direction of travel: outside (in the air) for a curve that runs along the
     glass to the contact line and up the profile to the apex.  N x M matrix
     products, no ``(N, M, 2)`` temporaries.  ``gradient``: also the signed
     distance's gradient with respect to each point ``(N, 2)``, a unit vector (from
-    the foot point to the point, the curve's right normal for a point on it)."""
+    the foot point to the point, the curve's right normal for a point on it);
+    ``feet``: also the segment ``j`` of each foot point and its place ``t`` on it (the
+    foot is ``(1 - t) polyline[j] + t polyline[j + 1]``)."""
     a, ab = polyline[:-1], np.diff(polyline, axis=0)
     ab2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
     dot = points @ ab.T - np.sum(a * ab, axis=1)
@@ -73,7 +80,7 @@ def project(points: np.ndarray, polyline: np.ndarray, gradient=False):
     normal = right[j]
     tiny = dist <= 1e-12 * max(float(np.max(np.abs(polyline))), 1e-300)
     grad = np.where(tiny[:, None], normal, sign[:, None] * rel / np.where(tiny, 1.0, dist)[:, None])
-    return sign * dist, s, grad
+    return (sign * dist, s, grad, j, tj) if feet else (sign * dist, s, grad)
 
 
 def curve_distance(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
@@ -99,22 +106,36 @@ def residuals(points, sq_weights, theta, profile):
     return sq_weights * d * R0, s, np.sign(p[:, 0])
 
 
-def geometric_jacobian(points, sq_weights, theta, profile):
+def geometric_jacobian(points, sq_weights, theta, profile, moved=None):
     """Derivatives of :func:`residuals` with respect to ``log R0, axis, z0, tilt``
     ``(N, 4)``, analytic: the signed distance's gradient (:func:`project`) times how the
-    model-frame point moves (its solve is not needed: the curve is the same)."""
+    model-frame point moves (its solve is not needed: the curve is the same).
+
+    ``moved``: derivatives of the profile [R0] ``{column: (n + 1, 2) array}`` in other
+    parameters (the model's own sensitivities, :meth:`xec_nlp.XECModel.profile_derivatives`);
+    then also returns their columns ``{column: (N,)}``: the distance changes by minus
+    the gradient times how the foot point moves with the curve (its place on its segment
+    held: the distance is stationary in it)."""
     R0 = math.exp(theta[2])
     c, s = math.cos(theta[5]), math.sin(theta[5])
     q = to_model_frame(points, theta)
     side = np.where(q[:, 0] < 0, -1.0, 1.0)
     u = np.column_stack([side * q[:, 0], q[:, 1]])
-    d, _, grad = project(u / R0, extended(profile), gradient=True)
+    d, _, grad, j, t = project(u / R0, extended(profile), gradient=True, feet=True)
     gx, gz = side * grad[:, 0], grad[:, 1]            # the gradient in q, through the fold
     cols = [R0 * d - np.sum(grad * u, axis=1),         # log R0: r = R0 d(u / R0)
             -c * gx + s * gz,                          # axis: q moves by (-c, s)
             -s * gx - c * gz,                          # z0: by (-s, -c)
             q[:, 1] * gx - q[:, 0] * gz]               # tilt: by (q_z, -q_x)
-    return sq_weights[:, None] * np.column_stack(cols)
+    geometric = sq_weights[:, None] * np.column_stack(cols)
+    if moved is None:
+        return geometric
+    solved = {}
+    for column, dprofile in moved.items():
+        dcurve = np.vstack([[dprofile[0, 0], 0.0], dprofile])     # the glass moves with rho(0)
+        dfoot = (1.0 - t)[:, None] * dcurve[j] + t[:, None] * dcurve[j + 1]
+        solved[column] = -sq_weights * R0 * np.sum(grad * dfoot, axis=1)
+    return geometric, solved
 
 
 def bond_of(theta) -> float:
@@ -167,28 +188,73 @@ MAX_STEP = np.array([1.0, 0.2, 0.5])   # largest LM step in log k, log R0 and bo
 #: a step smaller than this fraction of every free parameter's least-squares sigma ends
 #: the minimisation (the last steps of a converged fit only chase the solves' noise)
 STEP_TOL = 0.02
-#: forward-difference steps in log k, w and bond
+#: forward-difference steps in log k, w and bond (the Jacobian's fallback)
 STEPS = {0: 1e-3, 1: 1e-4, 6: 1e-3}
 
 
+def profile_moves(model, sol, theta, b_over_k, columns):
+    """The profile's derivatives [R0] in the solved parameters ``columns`` (of
+    :data:`SOLVED`) at ``sol``, ``{column: (n + 1, 2)}``, from the model's KKT system
+    (``b = b_over_k k`` moves with ``k``; the fluid's Bond number with the gel's); None
+    when the model has none to give (another kind of model, a singular KKT matrix)."""
+    derivatives = getattr(model, "profile_derivatives", None)
+    if derivatives is None or sol is None or not sol.success:
+        return None
+    try:
+        D = derivatives(sol, gravity=6 in columns)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    k = math.exp(theta[0])
+    moves = {0: k * (D["k"] + b_over_k * D["b"]), 1: D["w"]}
+    if 6 in columns:
+        moves[6] = D["bond"] + D["bond_fluid"]
+    return {column: moves[column] for column in columns}
+
+
 def jacobian(obj, theta, r, free=None):
-    """Jacobian of the residuals: forward differences in log k, w and bond (a solve each),
-    :func:`geometric_jacobian` in the four geometric parameters; columns of parameters
-    not ``free`` are left 0 (``free`` None: all of a six-parameter theta, all but bond
-    of a seven-parameter one)."""
+    """Jacobian of the residuals: in log k, w and bond from the model's sensitivities
+    (:func:`profile_moves`; forward differences, a solve each, where it has none), in the
+    four geometric parameters analytic (:func:`geometric_jacobian`); columns of
+    parameters not ``free`` are left 0 (``free`` None: all of a six-parameter theta, all
+    but bond of a seven-parameter one)."""
     if free is None:
         free = np.arange(len(theta)) < 6
     obj.jacobian_at = np.array(theta, dtype=float)
     J = np.zeros((r.size, len(theta)))
-    for j in SOLVED:
-        if j < len(theta) and free[j]:
+    sol = obj.solution(theta[0], theta[1], bond_of(theta))
+    columns = [j for j in SOLVED if j < len(theta) and free[j]]
+    moves = profile_moves(obj.model, sol, theta, obj.b_over_k, columns) if columns else None
+    if moves is None:
+        for j in columns:
             th = theta.copy()
             th[j] += STEPS[j]
             J[:, j] = (obj(th)[0] - r) / STEPS[j]
-    if np.any(free[2:6]):
-        sol = obj.solution(theta[0], theta[1], bond_of(theta))
-        J[:, 2:6] = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile) * free[2:6]
+        moves = {}
+    if np.any(free[2:6]) or moves:
+        geometric, solved = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile, moves)
+        J[:, 2:6] = geometric * free[2:6]
+        for j, column in solved.items():
+            J[:, j] = column
     return J
+
+
+def _damped_step(A, g, lam, log_k=None):
+    """The Levenberg-Marquardt step of the free parameters, ``-(A + lam diag A)^-1 g``.
+    ``log_k``: its value when it is free (it comes first): its step is then held within
+    :data:`MAX_STEP` and :data:`K_RANGE` and the others' taken for that step of it (its
+    column vanishes towards the liquid and the rigid limits, where its own step grows
+    without bound; scaling the whole step by it froze the others, clipping it alone sent
+    them on the step that assumed it whole)."""
+    M = A + lam * np.diag(np.diag(A) + 1e-300)
+    step = -np.linalg.solve(M, g)
+    if log_k is None:
+        return step
+    held = min(max(log_k + max(min(step[0], MAX_STEP[0]), -MAX_STEP[0]), LOG_K_RANGE[0]),
+               LOG_K_RANGE[1]) - log_k
+    if held != step[0] and len(g) > 1:
+        step[0] = held
+        step[1:] = -np.linalg.solve(M[1:, 1:], g[1:] + M[1:, 0] * held)
+    return step
 
 
 def levenberg_marquardt(obj, theta, max_iter, free=None):
@@ -216,9 +282,9 @@ def levenberg_marquardt(obj, theta, max_iter, free=None):
         improved, small = False, False
         for _ in range(10):
             delta = np.zeros(len(theta))
-            delta[free] = -np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-300), g)
-            limited = [0, 2] + ([6] if len(theta) > 6 else [])
-            scale = np.max(np.abs(delta[limited]) / MAX_STEP[:len(limited)])
+            delta[free] = _damped_step(A, g, lam, theta[0] if free[0] else None)
+            limited = [2] + ([6] if len(theta) > 6 else [])
+            scale = np.max(np.abs(delta[limited]) / MAX_STEP[1:1 + len(limited)])
             trial = theta + delta / max(scale, 1.0)
             trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
             if len(trial) > 6:

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..._threads import on_one_blas_thread
 from ...model.params import positive
-from ...solve.xec_model import XECModel
+from ...solve.api import cached_xec_model
 from ..edge.levelled import LevelledEdge, level_edge, thinned
 from .library import ProfileLibrary, default_library
 from .attempt import (DROP_LIMIT, K_LIQUID, MISFIT_LIMIT, capped_cost, fit_from, misfit_of,
@@ -157,6 +158,7 @@ class ProfileFit:
         return out
 
 
+@on_one_blas_thread
 def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None, length_unit=1e-6,
                 z_down=None, max_iter=30, model=None, edge: LevelledEdge | None = None,
                 edge_position=0.0, warm_start=None, noise_floor=0.0, bond=0.0,
@@ -227,7 +229,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         raise TypeError(f"edge must be a LevelledEdge (xec_nlp.level_edge), got {type(edge).__name__}")
     edge = thinned(edge)
     library = default_library() if library is None else library
-    model = model or XECModel(n=library.n)
+    model = model or cached_xec_model(library.n)      # built once per process and thread
     pts, weights = edge.points, edge.weights
     sq_w = np.sqrt(weights / weights.mean())
     noise = max(edge.clean_noise, float(noise_floor))

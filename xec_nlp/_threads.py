@@ -1,0 +1,33 @@
+"""One BLAS thread for the small dense algebra of a fit or a landscape query.
+
+OpenBLAS splits even a 400 x 400 solve over its threads; on a machine whose cores are
+busy (a batch on every core, a second process) each such call then waits for the
+others: a KKT solve of the fit's Jacobian took 47 ms instead of 1.5 ms on a loaded
+two-core machine.  Parallel work here is one process per image or sphere, not threads
+inside one small matrix.  Uses ``threadpoolctl`` when it is installed (the ``[image]``
+and ``[test]`` extras); without it, nothing changes.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+
+
+def single_blas():
+    """A context in which the BLAS libraries NumPy loaded run on one thread (a no-op
+    without ``threadpoolctl``)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(1, "blas")
+
+
+def on_one_blas_thread(func):
+    """Decorator: ``func`` runs inside :func:`single_blas`."""
+    @functools.wraps(func)
+    def limited(*args, **kwargs):
+        with single_blas():
+            return func(*args, **kwargs)
+    return limited
