@@ -263,8 +263,10 @@ def test_walks_near_complete_wetting_end_on_the_cold_solve():
 
 def test_a_walk_on_another_minimum_is_checked_and_said():
     """On a full profile that does not resolve the foot (n = 100, k >= 100, w = 1.995) the
-    discretised problem has several minima: each such step is checked against a cold solve,
-    the lower kept, and the other named in the notes; without the check nothing is said."""
+    discretised problem has several minima: each step in doubt there (a foot of few
+    vertices, the walk's first steps) is checked against a cold solve, the lower kept, and
+    the other named in the notes; without the check nothing is said (the cheap rule against
+    a walk that crosses to a higher minimum: tests/test_branch_checks.py)."""
     ks = list(np.geomspace(100, 3000, 8))
     model = xec_nlp.XECModel(n=100)
     walk = continuation(ks, w=1.995, solver=model)

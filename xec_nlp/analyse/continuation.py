@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -21,6 +22,7 @@ import numpy as np
 from ..model.params import Params, real_number
 from ..model.solution import ROW_FIELDS, Solution
 from ..solve.api import cached_auto_model, cached_meniscus_model, cached_tea_model
+from ..solve.outcome import foot_vertices
 
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
@@ -41,7 +43,15 @@ class Sweep:
     model: str
     vary: str = "k"
     extra_solves: int = 0  # intermediate points solved by step halving
-    cold_checks: int = 0   # steps checked against a cold solve (see JUMP_TOLERANCE)
+    cold_checks: int = 0   # steps checked against a cold solve (the branch checks run)
+    #: steps whose foot the mesh does not resolve but where nothing was in doubt, so no
+    #: cold solve was made (:func:`_doubt`; ``check_branches=True`` before checked them all)
+    checks_skipped: int = 0
+    check_time: float = 0.0    # wall time [s] of the branch checks' cold solves
+    check_iterations: int = 0  # their IPOPT iterations (not in any Solution's)
+    #: why each check ran: ``{reason: count}`` (the keys of :data:`DOUBTS`)
+    check_reasons: dict = field(default_factory=dict)
+    checked: bool = False      # whether the branch checks were on (``check_branches``, XEC)
     log: list = field(default_factory=list)
     start: int = -1  # index (into ``values``) of the point solved cold, where the walk began
 
@@ -66,6 +76,20 @@ class Sweep:
     @property
     def all_succeeded(self) -> bool:
         return all(sol.success for sol in self.solutions)
+
+    def summary(self) -> str:
+        """One line: the points, their iterations and solver time, and what the branch
+        checks cost (run, skipped, their cold solves' time and iterations, why they ran)."""
+        sols = self.solutions
+        ok = sum(sol.success for sol in sols)
+        why = ", ".join(f"{count} {reason}" for reason, count in self.check_reasons.items())
+        checks = (f"{self.cold_checks} run ({self.check_time:.3f} s, {self.check_iterations} "
+                  f"iterations{': ' + why if why else ''}), {self.checks_skipped} skipped "
+                  "(nothing in doubt)") if self.checked else "off"
+        return (f"{len(sols)} points ({ok} converged), "
+                f"{sum(sol.iterations for sol in sols)} iterations, "
+                f"{sum(sol.wall_time for sol in sols):.3f} s in the solver, "
+                f"{self.extra_solves} intermediate points; branch checks: {checks}")
 
 
 class _Axis:
@@ -122,10 +146,11 @@ def _secant_fraction(predictor, solver) -> float:
 
 
 #: a step whose contact radius misses the full secant's prediction by more than this
-#: (relative), or whose foot the mesh does not resolve (a full profile's note), is checked
-#: against a cold solve at the same point, and the lower of the two is kept, with a note:
-#: near complete wetting the discretised problem has several minima, and walks of the full
-#: profile at k = 30..3000, w = 1.99-1.999, n = 100 ended up to 1e-3 away from the cold solve
+#: (relative), or whose foot the mesh does not resolve (a full profile's note) where that
+#: is in doubt (:func:`_doubt`), is checked against a cold solve at the same point, and the
+#: lower of the two is kept, with a note: near complete wetting the discretised problem has
+#: several minima, and walks of the full profile at k = 30..3000, w = 1.99-1.999, n = 100
+#: ended up to 1e-3 away from the cold solve
 JUMP_TOLERANCE = 0.02
 
 
@@ -137,13 +162,60 @@ def _secant_radius(history, v_next, value_of, axis):
     return s1.contact_radius + t * (s1.contact_radius - s0.contact_radius)
 
 
-def _suspect(sol, history, v, value_of, axis) -> bool:
-    if any("the foot spans only" in note for note in sol.notes):
+#: a full profile whose foot spans fewer vertices than this is checked at every step: the
+#: walks of ``scripts/bench/branch_checks.py`` (n = 50-400, w = 1.99-1.999) end on a
+#: higher minimum than the cold solve with no other sign (predictor, bounds) at 12
+#: vertices, and at 13-28 only where a bound or the secant says so
+FEW_FOOT_VERTICES = 13
+#: a bound counts as active when its multiplier exceeds this (IPOPT's interior multipliers
+#: of inactive bounds are ~1e-12 at the steps' barrier parameter)
+ACTIVE_BOUND = 1e-6
+#: why a step is checked against a cold solve (:func:`_doubt`), in the order tried
+DOUBTS = ("jump", "no secant", "few foot vertices", "bounds changed")
+
+
+def _unresolved(sol) -> bool:
+    return any("the foot spans only" in note for note in sol.notes)
+
+
+def _bounds_changed(sol, last) -> bool:
+    """True when a bound became active or inactive since ``last`` (a vertex reached or left
+    the glass: the contact line moved across the mesh)."""
+    if last.x.size != sol.x.size or last.method != sol.method:
         return True
-    if len(history) < 2 or history[0].method != sol.method or history[1].method != sol.method:
-        return False
-    predicted = _secant_radius(history, v, value_of, axis)
-    return abs(predicted - sol.contact_radius) > JUMP_TOLERANCE * max(sol.contact_radius, 1e-9)
+    return bool(np.any((np.abs(sol.lam_x) > ACTIVE_BOUND) != (np.abs(last.lam_x) > ACTIVE_BOUND)))
+
+
+def _doubt(sol, history, v, value_of, axis, retried=False) -> str | None:
+    """Why a walk's step may sit on another minimum than the lowest (one of :data:`DOUBTS`),
+    or None when nothing is in doubt.
+
+    * ``"jump"``: the contact radius misses the full secant's prediction by more than
+      :data:`JUMP_TOLERANCE` (predictor and corrector disagree), whatever the foot;
+    * a step whose foot the full profile does not resolve (its note), where the
+      discretised problem may have several minima, only when also
+      ``"no secant"`` (the first step from a cold solve or across a change of method, or
+      a step that failed and was redone: nothing to compare it with),
+      ``"few foot vertices"`` (fewer than :data:`FEW_FOOT_VERTICES`), or
+      ``"bounds changed"`` (the active set of the bounds changed since the last step).
+
+    A resolved foot whose radius follows the secant, and an unresolved one that moves
+    smoothly across a well-meshed foot, are not checked (``Sweep.checks_skipped`` counts
+    the latter)."""
+    same = len(history) == 2 and all(h.method == sol.method for h in history)
+    if same:
+        predicted = _secant_radius(history, v, value_of, axis)
+        if abs(predicted - sol.contact_radius) > JUMP_TOLERANCE * max(sol.contact_radius, 1e-9):
+            return "jump"
+    if not _unresolved(sol):
+        return None
+    if not same or retried:
+        return "no secant"
+    if foot_vertices(sol.profile, sol.h, sol.R) < FEW_FOOT_VERTICES:
+        return "few foot vertices"
+    if _bounds_changed(sol, history[-1]):
+        return "bounds changed"
+    return None
 
 
 def _lower(walk, cold, log):
@@ -235,9 +307,11 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         ``solver.secant_fraction`` (1 where a model does not say; 0.5 for the
         full-profile XEC model, see :attr:`XECModel.secant_fraction`).
     check_branches : bool
-        Check a step against a cold solve of the same point when its contact radius
-        misses the secant's prediction or its foot is not resolved
-        (:data:`JUMP_TOLERANCE`), and keep the lower of the two, with a note.
+        Check a step against a cold solve of the same point where it is in doubt
+        (:func:`_doubt`: its contact radius misses the secant's prediction by more than
+        :data:`JUMP_TOLERANCE`, or its foot is not resolved and the step has no secant,
+        few foot vertices or a change of active bounds), and keep the lower of the two,
+        with a note.  ``Sweep.summary()`` says what the checks cost.
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
@@ -275,7 +349,8 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     sorted_values = arr[order]
     i0 = _start_index(sorted_values, start, axis)
     results: dict[int, Solution] = {}
-    sweep = Sweep(values=values_in, solutions=[], model=model, vary=vary, start=int(order[i0]))
+    sweep = Sweep(values=values_in, solutions=[], model=model, vary=vary, start=int(order[i0]),
+                  checked=bool(check_branches) and model == "xec")
 
     def value_of(sol):
         return getattr(sol.params, vary)
@@ -317,13 +392,24 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
             last_good = history[-1] if history else None
             v_prev = float(sorted_values[j - direction]) if last_good is None else value_of(last_good)
             warm = _predict(history, v, value_of, axis, fraction)
+            halved = sweep.extra_solves
             sol = step(v_prev, v, warm, 0)
+            retried = sweep.extra_solves > halved
             if not sol.success and warm is not last_good:
                 sol = step(v_prev, v, last_good, 0)  # predictor overshot
-            if (check_branches and model == "xec" and sol.success
-                    and _suspect(sol, history, v, value_of, axis)):
-                sweep.cold_checks += 1
-                sol = _lower(sol, solve(v, None), sweep.log)
+                retried = True
+            if sweep.checked and sol.success:
+                reason = _doubt(sol, history, v, value_of, axis, retried)
+                if reason is not None:
+                    t0 = time.perf_counter()
+                    cold = solve(v, None)
+                    sweep.check_time += time.perf_counter() - t0
+                    sweep.cold_checks += 1
+                    sweep.check_iterations += cold.iterations
+                    sweep.check_reasons[reason] = sweep.check_reasons.get(reason, 0) + 1
+                    sol = _lower(sol, cold, sweep.log)
+                elif _unresolved(sol):
+                    sweep.checks_skipped += 1
             record(j, sol)
             if sol.success:
                 history = (history + [sol])[-2:]

@@ -328,9 +328,11 @@ def xec_solver(pl: Plan):
 
 
 def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambda: False) -> dict:
-    """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "failed": ...,
-    "written": ...}``.  One run at a time per folder (:class:`~xec_nlp.records.FolderLock`);
-    ``stop()`` true after a point: :class:`~xec_nlp.cli.common.Interrupted`."""
+    """Run a checked sweep into folder ``out``; returns ``{"timing": ..., "summaries": ...,
+    "failed": ..., "written": ...}`` (``summaries``: each walk's :meth:`Sweep.summary
+    <xec_nlp.analyse.continuation.Sweep.summary>`, with what its branch checks cost).
+    One run at a time per folder (:class:`~xec_nlp.records.FolderLock`); ``stop()`` true
+    after a point: :class:`~xec_nlp.cli.common.Interrupted`."""
     out = check_folder(out)
     with FolderLock(out, PROG), output_errors(out):
         table, store, done, repair = open_outputs(pl, out, resume)
@@ -338,7 +340,7 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambd
         if note:
             print(f"{PROG}: note: {note}", file=sys.stderr)
         solvers = {"tea": TEAModel(n_profile=pl.n, elastic=pl.elastic), "xec": xec_solver(pl)}
-        timing = {}
+        timing, summaries = {}, {}
         todo_total = len(pl.points() - done)
         with progress(total=todo_total, desc="sweep", unit="pt") as bar:
             writer = _Writer(table, store, pl.scale, bar, quiet, stop,
@@ -358,6 +360,7 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambd
                         label = " ".join(f"{name}={v:g}" for name, v in kwargs.items()
                                          if name in pl.across)
                         timing[(model, label)] = time.perf_counter() - t0
+                        summaries[(model, label)] = sweep.summary()
                         for line in sweep.log:
                             bar.write(f"[{model}] {line}")
             finally:
@@ -365,7 +368,8 @@ def run_sweep(pl: Plan, out, resume=False, figures=True, quiet=False, stop=lambd
                 store.close()
         if figures:
             make_figures(out, pl, solvers["xec"])
-    return {"timing": timing, "failed": writer.failed, "written": writer.written}
+    return {"timing": timing, "summaries": summaries, "failed": writer.failed,
+            "written": writer.written}
 
 
 @command(PROG)
@@ -383,7 +387,10 @@ def main(argv=None) -> int:
                            quiet=args.quiet, stop=stop)
     total = time.perf_counter() - t0
     for (model, label), seconds in result["timing"].items():
-        print(f"{model}{' ' + label if label else ''}: {seconds:.2f} s", file=sys.stderr)
+        # the walk's summary: its points, iterations, and the branch checks' cost
+        summary = result["summaries"].get((model, label))
+        print(f"{model}{' ' + label if label else ''}: {seconds:.2f} s"
+              + (f" ({summary})" if summary else ""), file=sys.stderr)
     wrote = "sweep.csv, profiles.f8 + profiles_index.csv" + ("" if args.no_figures else " and figures")
     print(f"wrote {wrote} to {args.out} in {total:.1f} s", file=sys.stderr)
     if result["failed"]:
