@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .pixels import erode, local_minimum, median
+
 #: an edge is a step or a rim darker than the air by this many sigmas of the smoothed
 #: image's noise there (and by :data:`EDGE_STEP` of the air's grey at least)
 EDGE_SIGMAS = 6.0
@@ -26,17 +28,40 @@ EDGE_STEP = 0.05
 LEVEL_REACH_PX = 5
 
 
-def air_noise(g, air) -> float:
+def air_noise(g, air, floor=None) -> float:
     """Scatter of the smoothed grey image ``g`` in the air (``air``: a mask of it), from its
-    departure from a wider smoothing (robust: median absolute deviation)."""
-    from scipy import ndimage
-    inner = ndimage.binary_erosion(air, iterations=4)
+    departure from a wider smoothing (robust: median absolute deviation).  ``floor``: the
+    noise matters only above it (an edge's step, :func:`edge_levels`, is the larger of
+    :data:`EDGE_SIGMAS` noises and :data:`EDGE_STEP` of the air): when the air read on every
+    fourth row and column puts it under 0.8 of that floor, that reading is returned (on the
+    tests' and the photographs' frames it was within 5 % of the whole air's)."""
+    inner = erode(air, 4)
     inner = inner if inner.sum() > 200 else air
+    if floor is not None and min(g.shape) >= 64:
+        d = (g[::4, ::4] - _box_mean_on_grid(g, 7, 4))[inner[::4, ::4]]
+        if d.size >= 2000:
+            rough = 1.4826 * median(np.abs(d - median(d)))
+            if rough < 0.8 * floor:
+                return rough
+    from scipy import ndimage
     d = (g - ndimage.uniform_filter(g, 7))[inner]
-    return 1.4826 * float(np.median(np.abs(d - np.median(d)))) if d.size else 0.0
+    return 1.4826 * median(np.abs(d - median(d))) if d.size else 0.0
 
 
-def edge_levels(g, air_level, noise, exclude=None):
+def _box_mean_on_grid(g, size, step):
+    """``scipy.ndimage.uniform_filter(g, size)[::step, ::step]`` (reflected borders)."""
+    h = size // 2
+    p = np.pad(g, h, mode="symmetric")
+    rows = sum(p[i:i + g.shape[0]:step] for i in range(size))
+    return sum(rows[:, j:j + g.shape[1]:step] for j in range(size)) / (size * size)
+
+
+def edge_step(air_level, noise) -> float:
+    """How far below the air an edge's darkest grey lies at least (:func:`edge_levels`)."""
+    return max(EDGE_SIGMAS * noise, EDGE_STEP * air_level)
+
+
+def edge_levels(g, air_level, noise, exclude=None, where=None, dark_only=False):
     """The local outline level of every pixel and where it is an edge's: half-way between
     the air and the darkest grey within :data:`LEVEL_REACH_PX` (``exclude``: pixels not
     counted, a glass band under a sphere's foot), wherever that darkest grey is a step
@@ -44,20 +69,42 @@ def edge_levels(g, air_level, noise, exclude=None):
     lensing rim's and a thin dark rim's outer edge alike are then traced half-way between
     the air and their own darkest grey, on their outer side; a bright halo (Becke line)
     just outside is never dark, so it is not edge and sets no level.  Returns ``(level,
-    significant)``."""
-    from scipy import ndimage
+    significant)``; ``where``: the pixels asked about (elsewhere not significant, the
+    level infinite); ``dark_only``: the level wanted only where significant (the darkest
+    grey then read only within reach of a pixel a step dark)."""
     src = g if exclude is None else np.where(exclude, air_level, g)
-    m = ndimage.minimum_filter(src, size=2 * LEVEL_REACH_PX + 1)
-    step = max(EDGE_SIGMAS * noise, EDGE_STEP * air_level)
-    return 0.5 * (air_level + m), m < air_level - step
+    step = edge_step(air_level, noise)
+    size = 2 * LEVEL_REACH_PX + 1
+    if where is None:
+        where = np.ones(g.shape, dtype=bool)
+    if dark_only:   # the blocks of 8 px next to a block with a pixel a step dark (reach 5 px)
+        where = where & near_blocks(src < air_level - step, 8)
+    m = local_minimum(src, size, where)
+    return 0.5 * (air_level + m), (m < air_level - step) & where
 
 
-def edge_mask(g, air):
+def near_blocks(mask, block):
+    """The pixels in, or next to, a ``block`` x ``block`` block holding a True of ``mask``."""
+    R, C = mask.shape
+    pr, pc = -R % block, -C % block
+    m = np.pad(mask, ((0, pr), (0, pc))) if pr or pc else mask
+    coarse = m.reshape(m.shape[0] // block, block, m.shape[1] // block, block).any(axis=(1, 3))
+    grown = coarse.copy()
+    grown[1:] |= coarse[:-1]
+    grown[:-1] |= coarse[1:]
+    wide = grown.copy()
+    wide[:, 1:] |= grown[:, :-1]
+    wide[:, :-1] |= grown[:, 1:]
+    return np.repeat(np.repeat(wide, block, axis=0), block, axis=1)[:R, :C]
+
+
+def edge_mask(g, air, where=None):
     """The pixels of ``g`` darker than their local level (:func:`edge_levels`), the air's
     grey ``air`` (a mask of it) setting the level and the noise: thin and faint rims and
-    the step of a silhouette alike."""
-    air_level = float(np.median(g[air])) if air.any() else 1.0
-    level, significant = edge_levels(g, air_level, air_noise(g, air))
+    the step of a silhouette alike (``where``: the pixels asked about, False elsewhere)."""
+    air_level = median(g[air]) if air.any() else 1.0
+    noise = air_noise(g, air, floor=EDGE_STEP * air_level / EDGE_SIGMAS)
+    level, significant = edge_levels(g, air_level, noise, where=where, dark_only=True)
     return significant & (g < level)
 
 
@@ -65,14 +112,15 @@ def is_rim(g, obj, air_level) -> bool:
     """Whether ``obj`` (filled) is a rim around an inside about as bright as the air (a
     transparent sphere) rather than a dark body: the grey of its top quarter, inside its
     outline's darkest band (:data:`LEVEL_REACH_PX`), is nearer the air than that band."""
-    from scipy import ndimage
     rows = np.flatnonzero(obj.any(axis=1))
     if rows.size < 4:
         return False
-    top = obj & (np.arange(obj.shape[0])[:, None] <= rows[0] + 0.25 * (rows[-1] - rows[0]))
-    band = top & ~ndimage.binary_erosion(obj, iterations=LEVEL_REACH_PX)
-    body = top & ndimage.binary_erosion(obj, iterations=2 * LEVEL_REACH_PX)
+    last = rows[0] + 0.25 * (rows[-1] - rows[0])
+    top = obj & (np.arange(obj.shape[0])[:, None] <= last)
+    quarter = (rows[0], int(np.floor(last)) + 1)          # the rows of ``top``
+    band = top & ~erode(obj, LEVEL_REACH_PX, rows=quarter)
+    body = top & erode(obj, 2 * LEVEL_REACH_PX, rows=quarter)
     if band.sum() < 10 or body.sum() < 10:
         return False
-    darkest = float(np.median(ndimage.minimum_filter(g, size=2 * LEVEL_REACH_PX + 1)[band]))
-    return float(np.median(g[body])) > 0.5 * (air_level + darkest)
+    darkest = median(local_minimum(g, 2 * LEVEL_REACH_PX + 1, band)[band])
+    return median(g[body]) > 0.5 * (air_level + darkest)

@@ -48,25 +48,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .edges import air_noise, edge_levels, is_rim
-from .outline import (
-    SKIRT_PX,
-    closed_on_glass,
-    refined_line,
-    rim_outline,
-    standing,
-    without_glass_blur,
-    without_specks,
-)
-from .segment import (
-    _skimage,
-    consensus_line,
-    contour_points,
-    fill_holes,
-    phases,
-    quarter_turns,
-    sphere_level,
-)
+from .edges import EDGE_SIGMAS, EDGE_STEP, air_noise, edge_levels, is_rim
+from .outline import (SKIRT_PX, closed_on_glass, refined_line, rim_outline, standing,
+                      without_glass_blur, without_specks)
+from .segment import (_skimage, consensus_line, contour_points, fill_holes, phases,
+                      quarter_turns, smoothed, sphere_level)
 
 #: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
 #: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
@@ -210,9 +196,11 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     there has no sphere to fit on it (a sphere cut by the bottom border read as glass),
     the view is read turned by a quarter each way, and taken so if that shows a sphere
     to fit."""
-    turns = quarter_turns(img)
+    seen = smoothed(img)                  # the smoothed frame, read by the turns and phases
+    turns = quarter_turns(img, seen)
     try:
-        fld, failure = _read_turned(img, turns, inverted, max_tilt_deg, rng), None
+        fld, failure = _read_turned(img, turns, inverted, max_tilt_deg, rng,
+                                    seen if turns == 0 else None), None
     except ValueError as err:
         if turns or "no glass band" not in str(err):
             raise
@@ -230,12 +218,13 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     return fld
 
 
-def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
+def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
     """:func:`read_field` with the image given ``turns`` quarter turns (half a turn more
-    when the glass is then along the top)."""
+    when the glass is then along the top); ``smooth``: the turned view's
+    :func:`~xec_nlp.measure.read.segment.smoothed`, when computed already."""
     ski = _skimage()
     view = np.rot90(img, turns) if turns else img
-    seen = phases(view, inverted)
+    seen = phases(view, inverted, smooth)
     g, mask, inv, needle, air, dark = seen
     first = (turns, seen, None)
     depth = max(2, mask.shape[0] // 100)
@@ -264,11 +253,13 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
     # a faint rim's own level near the glass (the glass band's darker grey not counted):
     # the rim reaches down to the glass and closes the sphere's inside against it
     air_mask = ~mask & open_air
-    noise = air_noise(g, air_mask if air_mask.any() else ~mask)
+    noise = air_noise(g, air_mask if air_mask.any() else ~mask, floor=EDGE_STEP * air / EDGE_SIGMAS)
     clear = np.abs(_envelope(glass) - glass_rows[0]) <= 1.5         # the plain glass
     gs = without_glass_blur(g, line, clear, air)
-    own, significant = edge_levels(gs, air, noise, exclude=rr >= glass_rows - SKIRT_PX)
-    edged = mask | (significant & (gs < own) & (rr < glass_rows - SKIRT_PX))
+    lifted = rr < glass_rows - SKIRT_PX
+    own, significant = edge_levels(gs, air, noise, exclude=~lifted, where=lifted & ~mask,
+                                   dark_only=True)
+    edged = mask | (significant & (gs < own))
     # edges join the dark phase unless that finds fewer whole objects: a thin rim's sphere
     # needs them, a photograph's drop (haze, needle) they cut into pieces (all were refused)
     plain = _objects(fill_holes(mask) & (rr < glass_rows - 2.0), line, glass)
@@ -285,7 +276,7 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng) -> Field:
         # rims around insides as bright as the air: each closed against the glass band,
         # every edge traced at its own level, the glass's grey as the dark one (no
         # grey-glass shift: the glass is traced at its own step)
-        glass, outline, dark = rim_outline(g, gs, closed, line, air, noise, own)
+        glass, outline, dark = rim_outline(g, gs, closed, line, air, noise)
         level = 0.5 * (air + dark)
     else:
         level, dark = sphere_level(g, glass, air, dark)

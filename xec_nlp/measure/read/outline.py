@@ -20,7 +20,8 @@ import math
 
 import numpy as np
 
-from .edges import air_noise, edge_levels, is_rim
+from .edges import EDGE_SIGMAS, EDGE_STEP, air_noise, edge_levels, is_rim
+from .pixels import bbox, dilate, erode, median
 from .segment import _skimage, contour_points, fill_holes
 
 #: how far above the glass line [px] a sphere's rim is joined to the glass band (its
@@ -92,12 +93,13 @@ def standing(closed, line, pieces, piece):
     return labels == (np.bincount(hit).argmax() if hit.size else -1)
 
 
-def rim_outline(g, gs, closed, line, air, noise, own):
+def rim_outline(g, gs, closed, line, air, noise):
     """The glass component (closed, filled), the sub-pixel outline ``(row, col)`` and the
     glass's grey of a field of rims (module docs); ``gs``: ``g`` without the glass's blur
-    (:func:`without_glass_blur`); ``closed``: :func:`closed_on_glass`;
-    ``own``: the local levels with the glass band under the line not counted
-    (:func:`~xec_nlp.measure.read.edges.edge_levels`)."""
+    (:func:`without_glass_blur`); ``closed``: :func:`closed_on_glass`.  The local levels
+    (:func:`~xec_nlp.measure.read.edges.edge_levels`) are the glass band's under
+    :data:`GLASS_BAND_PX`, above it those read without the band under the line (from
+    :data:`SKIRT_PX` up)."""
     ski = _skimage()
     rows, cols = closed.shape
     labels = ski.measure.label(closed)
@@ -107,26 +109,41 @@ def rim_outline(g, gs, closed, line, air, noise, own):
     glass = labels == np.argmax(bottom)
     rr = np.arange(rows)[:, None]
     ground = (line[0] * np.arange(cols) + line[1])[None, :]
-    full, _ = edge_levels(g, air, noise)
-    level_map = np.where(rr < ground - GLASS_BAND_PX, own, full)
+    ring = _ring(glass)
+    upper = rr < ground - GLASS_BAND_PX
+    full, _ = edge_levels(g, air, noise, where=ring & ~upper)
+    own, _ = edge_levels(gs, air, noise, exclude=rr >= ground - SKIRT_PX, where=ring & upper)
+    level_map = np.where(upper, own, full)
     under = (rr >= ground + 4) & (rr <= ground + 12) & glass
-    dark = float(np.median(g[under])) if under.any() else float(np.median(g[glass]))
+    dark = median(g[under]) if under.any() else median(g[glass])
     return glass, rim_contour(gs, glass, level_map), dark
+
+
+def _ring(obj):
+    """The pixels whose level :func:`rim_contour` reads: ``obj``'s outer ring of pixels
+    and its own pixels less than 3 px deep (deeper ones, and the air beyond the ring, take
+    part in no crossing)."""
+    return dilate(obj, 1) & ~erode(obj, 3)
 
 
 def rim_contour(g, obj, level_map):
     """Sub-pixel outer outline ``(row, col)`` of ``obj`` at the local levels ``level_map``
-    (:func:`edge_levels`): the crossing of each edge's own half-way grey on its outer side.
-    Pixels outside ``obj`` count as air, its inside (a bright inside, a focal spot, the
-    inner side of a rim) as dark, so only its outer boundary is traced."""
+    (:func:`edge_levels`; read on :func:`_ring` of ``obj`` only): the crossing of each
+    edge's own half-way grey on its outer side.  Pixels outside ``obj`` count as air, its
+    inside (a bright inside, a focal spot, the inner side of a rim) as dark, so only its
+    outer boundary is traced."""
     ski = _skimage()
-    from scipy import ndimage
-    h = g - level_map
-    inner = ndimage.binary_erosion(obj)
-    h = np.where(obj, np.where(inner & (h >= 0), -0.5, h), np.maximum(h, 1e-6))
+    rows, cols = g.shape
+    ring = _ring(obj)
+    r0, r1, c0, c1 = bbox(ring, pad=1) or (0, rows, 0, cols)
+    o, rg = obj[r0:r1, c0:c1], ring[r0:r1, c0:c1]
+    h = np.where(rg, g[r0:r1, c0:c1] - np.where(rg, level_map[r0:r1, c0:c1], 0.0),
+                 np.where(o, -0.5, 1.0))
+    inner = erode(obj, 1)[r0:r1, c0:c1]
+    h = np.where(o, np.where(inner & (h >= 0), -0.5, h), np.maximum(h, 1e-6))
     contours = ski.measure.find_contours(h, 0.0)
     pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
-    rows, cols = g.shape
+    pts = pts + np.array([r0, c0], dtype=float)
     inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
     return pts[inside]
 
@@ -136,9 +153,9 @@ def outline_points(g, obj, level, air_level):
     for a dark body, :func:`rim_contour` at the local levels for a rim (:func:`is_rim`)."""
     if not is_rim(g, obj, air_level):
         return contour_points(g, obj, level)
-    from scipy import ndimage
-    air = ndimage.binary_erosion(~obj, iterations=3)
-    level_map, _ = edge_levels(g, air_level, air_noise(g, air if air.any() else ~obj))
+    air = erode(~obj, 3)
+    noise = air_noise(g, air if air.any() else ~obj, floor=EDGE_STEP * air_level / EDGE_SIGMAS)
+    level_map, _ = edge_levels(g, air_level, noise, where=_ring(obj))
     return rim_contour(g, obj, level_map)
 
 
