@@ -14,14 +14,29 @@ import contextlib
 import functools
 
 
+@functools.lru_cache(maxsize=None)
+def _controller():
+    """threadpoolctl's view of the loaded BLAS libraries (None without it), read once:
+    reading it walks the process's shared libraries (some ms)."""
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    return ThreadpoolController()
+
+
+def warm() -> None:
+    """Read the BLAS libraries now (a model's build calls it, so a first query does not)."""
+    _controller()
+
+
 def single_blas():
     """A context in which the BLAS libraries NumPy loaded run on one thread (a no-op
     without ``threadpoolctl``)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
+    controller = _controller()
+    if controller is None:
         return contextlib.nullcontext()
-    return threadpool_limits(1, "blas")
+    return controller.limit(limits=1, user_api="blas")
 
 
 def on_one_blas_thread(func):

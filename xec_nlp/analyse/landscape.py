@@ -2,10 +2,11 @@
 sensitivities (implicit function theorem) and KKT residuals.  Constrained
 energy profiles and eps-bands are in :mod:`xec_nlp.analyse.bands`.
 
-Room: *analysis*.  The derivative functions of an NLP (Hessian of the
-Lagrangian, constraint Jacobian, their derivatives in ``p``) are built on the
-first query and cached per NLP, so later queries cost a few matrix
-factorisations.
+Room: *analysis*.  The KKT blocks of an NLP (Hessian of the Lagrangian, constraint
+Jacobian, their derivatives in ``p``) come from one Function built with the model
+(:meth:`xec_nlp.transcribe.nlp.NLP.kkt_blocks`, evaluated by
+:mod:`xec_nlp.solve.sensitivity`), so a query, the first one too, costs an evaluation and
+a few matrix factorisations.
 
 Conventions: CasADi's multipliers satisfy ``grad f + J^T lam_g + lam_x = 0``,
 so the Lagrangian is ``L = f + lam_g^T g + lam_x^T x``; a lower-bounded
@@ -20,7 +21,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .._threads import on_one_blas_thread
 from ..model.solution import Solution
+from ..solve import sensitivity as _sensitivity
 from ..solve.api import cached_meniscus_model, cached_tea_model, cached_xec_model
 from ..solve.outcome import param_vector as _param_vector
 from ..solve.tea_model import TEAModel
@@ -101,43 +104,46 @@ class ActiveSet:
     x_fixed: np.ndarray
 
 
-def active_set(solution: Solution, nlp, weak_tol=1e-7) -> ActiveSet:
+def _hessian_mode(model) -> str:
+    """The Hessian mode of the model's solver (``"sx"`` for the meniscus model's)."""
+    mode = getattr(model, "hessian", None)
+    return mode if isinstance(mode, str) else ("sx" if hasattr(model, "split") else "auto")
+
+
+def _kkt_point(solution, model):
+    nlp = _nlp_of(solution, model)
+    p = _param_vector(nlp, solution.params)
+    return nlp, p, _sensitivity.evaluator(nlp, _hessian_mode(model))(solution.x, p, solution.lam_g)
+
+
+def active_set(solution: Solution, nlp, weak_tol=1e-7, g=None) -> ActiveSet:
     """Active constraints and bounds at a solution; raises on weakly active ones.
 
     An inequality is active when its multiplier exceeds its slack (interior
     point iterates end with ``slack * multiplier ~ mu``); it is weakly active,
     and the derivatives are not defined, when both are below ``weak_tol``.
+    ``g``: the constraints' values at the solution, when known.
     """
-    g = np.asarray(kkt_functions(nlp).g(solution.x, _param_vector(nlp, solution.params))).ravel()
-    equality = nlp.lbg == nlp.ubg
-    slack = np.minimum(np.abs(g - nlp.lbg), np.abs(nlp.ubg - g))
-    lam = np.abs(solution.lam_g)
-    weak = ~equality & (np.maximum(slack, lam) < weak_tol)
-    fixed = nlp.lbx == nlp.ubx
-    x_slack = np.minimum(np.abs(solution.x - nlp.lbx), np.abs(nlp.ubx - solution.x))
-    x_lam = np.abs(solution.lam_x)
-    x_weak = ~fixed & (np.maximum(x_slack, x_lam) < weak_tol)
-    if np.any(weak) or np.any(x_weak):
+    if g is None:
+        p = _param_vector(nlp, solution.params)
+        g = _sensitivity.evaluator(nlp)(solution.x, p, solution.lam_g).g
+    act = _sensitivity.active_set(nlp, g, solution.x, solution.lam_g, solution.lam_x, weak_tol)
+    if act.degenerate:
         raise DegenerateActiveSetError(
-            f"{int(weak.sum())} weakly active constraint(s) at rows {np.nonzero(weak)[0][:10]} and "
-            f"{int(x_weak.sum())} weakly active bound(s) (slack and multiplier both < {weak_tol:g}): "
+            f"{act.weak_g.size} weakly active constraint(s) at rows {act.weak_g[:10]} and "
+            f"{act.weak_x.size} weakly active bound(s) (slack and multiplier both < {weak_tol:g}): "
             "the active set is degenerate and the sensitivities are not defined here")
-    g_rows = np.nonzero(equality | (lam > slack))[0]
-    x_rows = np.nonzero(~fixed & (x_lam > x_slack))[0]
-    return ActiveSet(g_rows=g_rows, x_rows=x_rows, x_fixed=np.nonzero(fixed)[0])
+    return ActiveSet(g_rows=act.g_rows, x_rows=act.x_rows, x_fixed=act.x_fixed)
 
 
 def _kkt_pieces(solution, model):
-    nlp = _nlp_of(solution, model)
-    fun = kkt_functions(nlp)
-    p = _param_vector(nlp, solution.params)
-    act = active_set(solution, nlp)
-    H = np.asarray(ca.densify(fun.hess(solution.x, p, solution.lam_g)))
-    J = np.asarray(ca.densify(fun.jac(solution.x, p)))[act.g_rows]
-    E = np.eye(nlp.nx)[np.concatenate([act.x_rows, act.x_fixed]).astype(int)]
-    A = np.vstack([J, E])
+    nlp, p, kkt = _kkt_point(solution, model)
+    act = active_set(solution, nlp, g=kkt.g)
+    E = np.zeros((act.x_rows.size + act.x_fixed.size, nlp.nx))
+    E[np.arange(E.shape[0]), np.concatenate([act.x_rows, act.x_fixed]).astype(int)] = 1.0
+    A = np.vstack([kkt.J[act.g_rows], E])
     _check_licq(A)
-    return nlp, fun, p, act, H, A
+    return nlp, kkt, p, act, kkt.H, A
 
 
 def _check_licq(A, tol=1e-10):
@@ -212,14 +218,17 @@ def _mode_dict(direction, nlp) -> dict:
     return out
 
 
+@on_one_blas_thread
 def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
     """Reduced Hessian of the Lagrangian at ``solution`` (active exclusion
     constraints and active bounds included as equalities)."""
     model = _model_for(solution, model)
-    nlp, fun, p, act, H, A = _kkt_pieces(solution, model)
+    nlp, kkt, p, act, H, A = _kkt_pieces(solution, model)
     if A.shape[0]:
-        _, sv, vt = np.linalg.svd(A)
-        Z = vt[int(np.sum(sv > 1e-10 * sv[0])):].T
+        # the null space from a complete QR of A^T (A has full row rank: _check_licq);
+        # an SVD gave the same space at three times the cost
+        Q, _ = np.linalg.qr(A.T, mode="complete")
+        Z = Q[:, A.shape[0]:]
     else:
         Z = np.eye(nlp.nx)
     M = Z.T @ H @ Z
@@ -229,6 +238,7 @@ def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
     return ReducedHessian(M, values, vectors, Z, _mode_dict(soft, nlp), solution, nlp.blocks)
 
 
+@on_one_blas_thread
 def sensitivity(solution: Solution, model=None) -> dict:
     """Derivatives of h, R, contact_radius, foot_volume and U with respect to
     k, w, s and b at ``solution`` (implicit function theorem on the KKT system), and to
@@ -239,14 +249,10 @@ def sensitivity(solution: Solution, model=None) -> dict:
     :class:`DegenerateActiveSetError` when the active set is degenerate.
     """
     model = _model_for(solution, model)
-    nlp, fun, p, act, H, A = _kkt_pieces(solution, model)
-    m = A.shape[0]
-    Lxp = np.asarray(ca.densify(fun.lag_xp(solution.x, p, solution.lam_g)))
-    Gp = np.asarray(ca.densify(fun.g_p(solution.x, p)))[act.g_rows]
-    rhs = -np.vstack([Lxp, Gp, np.zeros((m - Gp.shape[0], Lxp.shape[1]))])
-    K = np.block([[H, A.T], [A, np.zeros((m, m))]])
-    dx = np.linalg.solve(K, rhs)[: nlp.nx]
-    dU = np.asarray(fun.lag_p(solution.x, p, solution.lam_g)).ravel()
+    nlp, kkt, p, act, H, A = _kkt_pieces(solution, model)
+    dx = _sensitivity.parameter_derivatives(kkt, _sensitivity.active_set(
+        nlp, kkt.g, solution.x, solution.lam_g, solution.lam_x))
+    dU = kkt.L_p
     out = {name: {} for name in OUTPUTS}
     for j, pname in enumerate(nlp.param_names):
         mode = _mode_dict(dx[:, j], nlp)
@@ -267,14 +273,10 @@ def kkt_residuals(solution: Solution, model=None) -> dict:
     inequalities of ``|lam| * slack``).
     """
     model = _model_for(solution, model)
-    nlp = _nlp_of(solution, model)
-    fun = kkt_functions(nlp)
-    p = _param_vector(nlp, solution.params)
-    g = np.asarray(fun.g(solution.x, p)).ravel()
+    nlp, p, kkt = _kkt_point(solution, model)
+    g = kkt.g
     viol = np.concatenate([nlp.lbg - g, g - nlp.ubg, nlp.lbx - solution.x, solution.x - nlp.ubx])
-    J = fun.jac(solution.x, p)
-    grad = np.asarray(fun.f_x(solution.x, p)).ravel() + np.asarray(
-        ca.mtimes(J.T, ca.DM(solution.lam_g))).ravel() + solution.lam_x
+    grad = kkt.grad_f + kkt.J.T @ solution.lam_g + solution.lam_x
     inequality = nlp.lbg != nlp.ubg
     slack = np.minimum(np.abs(g - nlp.lbg), np.abs(nlp.ubg - g))[inequality]
     return {"constraint_violation": float(max(np.max(viol), 0.0)),

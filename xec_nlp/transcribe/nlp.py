@@ -189,8 +189,9 @@ class NLP:
     def kkt_blocks(self, hessian: str = "auto") -> ca.Function:
         """The blocks of the KKT system at a point, one Function (built once per
         ``hessian`` mode, from the same derivative Functions ``nlpsol`` is handed):
-        ``(x, p, lam_g) -> (H, J, L_xp, g_p, g, grad_f, L_p)``, all dense: the Hessian of
-        the Lagrangian ``L = f + lam_g^T g`` (both triangles), the constraint Jacobian,
+        ``(x, p, lam_g) -> (H, J, L_xp, g_p, g, grad_f, L_p)``: the Hessian of the
+        Lagrangian ``L = f + lam_g^T g`` (both triangles) and the constraint Jacobian (both
+        sparse), and, dense,
         ``d grad_x L / d p``, ``d g / d p``, ``g``, ``grad f`` and ``d L / d p``.  What
         the implicit-function derivatives of a solution need (:mod:`xec_nlp.solve.sensitivity`)
         and the landscape's queries (:mod:`xec_nlp.analyse.landscape`)."""
@@ -205,10 +206,9 @@ class NLP:
             triu = der["hess_lag"](X, P, 1.0, LG)
             grad_L = grad_f + ca.mtimes(J.T, LG)
             lag = f + ca.dot(LG, g)
-            outs = [triu + ca.triu(triu, False).T, J, ca.jacobian(grad_L, P), ca.jacobian(g, P), g,
-                    grad_f, ca.jacobian(lag, P).T]
-            cache[mode] = ca.Function("kkt_blocks", [X, P, LG], [ca.densify(o) for o in outs],
-                                      ["x", "p", "lam_g"],
+            outs = [triu + ca.triu(triu, False).T, J] + [ca.densify(o) for o in (
+                ca.jacobian(grad_L, P), ca.jacobian(g, P), g, grad_f, ca.jacobian(lag, P).T)]
+            cache[mode] = ca.Function("kkt_blocks", [X, P, LG], outs, ["x", "p", "lam_g"],
                                       ["H", "J", "L_xp", "g_p", "g", "grad_f", "L_p"])
         return cache[mode]
 
