@@ -127,6 +127,23 @@ def is_inverted(g, threshold) -> bool:
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
     if top_bright == bottom_bright:
         return not top_bright
+    if min(g.shape) >= 2 * REDUCED_MIN_PX:
+        reduced, agreed = _bulging_phase(g[::2, ::2], bright[::2, ::2], top_bright)
+        if agreed:
+            return reduced
+    return _bulging_phase(g, bright, top_bright)[0]
+
+
+#: :func:`is_inverted` reads a frame at least twice this size [px] on every other row and
+#: column first, and keeps that reading when both phases' departures there agree
+REDUCED_MIN_PX = 150
+
+
+def _bulging_phase(g, bright, top_bright):
+    """:func:`is_inverted` of a frame whose top and bottom rows are of opposite phases
+    (``top_bright``: the top's is the bright one), and whether the departures of both
+    phases from their plain bands were seen and agree."""
+    bottom_bright = not top_bright
     top = bright if top_bright else ~bright
     count = _open_top(g, top, top_bright).sum(axis=0).astype(float)          # top phase
     # and the bottom one from the bottom border: the air's count falls by a whole sphere
@@ -136,14 +153,15 @@ def is_inverted(g, threshold) -> bool:
     seen = [(d, is_top) for d, is_top in ((_departure(count, g.shape), True),
                                           (_departure(below, g.shape), False)) if d is not None]
     if seen:
+        votes = {top_bright if (d > 0) == is_top else bottom_bright for d, is_top in seen}
         d, is_top = max(seen, key=lambda s: abs(s[0]))
-        return top_bright if (d > 0) == is_top else bottom_bright
+        return top_bright if (d > 0) == is_top else bottom_bright, len(seen) == 2 and len(votes) == 1
     width = max(3, g.shape[1] // 50)
     smooth = np.convolve(count, np.ones(width) / width, mode="valid")
     end = max(width, 3, g.shape[1] // 12)           # the plain bands at the frame's sides
     ends = (float(np.median(count[:end])), float(np.median(count[-end:])))
     top_bulges = smooth.max() - max(ends) > min(ends) - smooth.min()
-    return top_bright if top_bulges else bottom_bright
+    return (top_bright if top_bulges else bottom_bright), False
 
 
 def _departure(count, shape):
