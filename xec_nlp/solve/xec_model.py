@@ -18,6 +18,8 @@ from __future__ import annotations
 import functools
 import time
 
+import numpy as np
+
 from ..model.params import Params
 from ..model.solution import Solution
 from ..model.terms import has_gravity, model_terms, with_gravity
@@ -221,6 +223,23 @@ class XECModel:
             sol.notes.append(f"the profile folds ({fold_text()}); its energy may lie below the true "
                              f"one: refine the mesh")
         return _finish(sol, raise_on_failure)
+
+    def solution_from_state(self, k, w, b, state) -> Solution:
+        """The :class:`Solution` at ``(k, w, b)`` whose solution vector and multipliers are
+        ``state`` (``x, lam_g, lam_x`` of this model's NLP, one after the other; a profile
+        library's node), to warm-start a solve from (its energy is recomputed; it is taken
+        as converged)."""
+        nlp = self.nlp
+        nx, ng = nlp.nx, nlp.g.numel()
+        state = np.asarray(state, dtype=float)
+        if state.size != 2 * nx + ng:
+            raise ValueError(f"a state of {state.size} values is not one of this model's "
+                             f"(n = {self.n}: {2 * nx + ng})")
+        x, lam_g, lam_x = state[:nx], state[nx:nx + ng], state[nx + ng:]
+        params = Params(k=k, w=w, b=b)
+        res = {"x": x, "lam_g": lam_g, "lam_x": lam_x, "success": True, "status": "stored",
+               "f": float(nlp.derivatives(self.hessian)["grad_f"](x, _param_vector(nlp, params))[0])}
+        return _solution("xec", params, self._warm, res, self.n, 0.0, 0)
 
     def profile_derivatives(self, solution: Solution, gravity: bool = False) -> dict:
         """Derivatives of ``solution``'s profile [R0] in each parameter of the model's NLP,

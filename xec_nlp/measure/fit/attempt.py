@@ -43,14 +43,16 @@ class Attempt:
 
 
 def fit_from(model, b_over_k, edge, pts, sq_w, start, max_iter, last=None, bond=0.0,
-             free=None) -> Attempt:
+             free=None, seed=None) -> Attempt:
     """Levenberg–Marquardt from one start, dropping points beyond 6 sigma (module docs);
-    ``last``: a solution to warm-start the first solve from (a stack's last frame);
-    ``bond``: the Bond number to start from (held there unless ``free[6]``); ``free``: the
-    parameters that move (default all but the Bond number)."""
+    ``last``: a fit's solution to warm-start the first solve from (a stack's last frame:
+    the edge is then taken to be close to it); ``seed``: a solution near the start to
+    warm-start the first solve from, nothing else (the library's node); ``bond``: the
+    Bond number to start from (held there unless ``free[6]``); ``free``: the parameters
+    that move (default all but the Bond number)."""
     k0, w0, R00 = start
     theta = np.array([math.log(k0), w0, math.log(R00), edge.axis, 0.0, 0.0, float(bond)])
-    sol = solve_at(model, k0, w0, b_over_k, bond, last)
+    sol = solve_at(model, k0, w0, b_over_k, bond, last if last is not None else seed)
     d = np.abs(residuals(pts, np.ones(len(pts)), theta, sol.profile)[0])
     keep = d <= max(0.03 * R00, 6.0 * edge.noise)   # strays would pull the first steps away
     if last is not None:                # a warm start is close: its own 6 sigma at once

@@ -59,8 +59,13 @@ def _library_column(w, ks, n, b_over_k):
     """Continuation in k at one w (runs in a worker process), on the full profile: every
     node's profile has the same n + 1 points, and the fits solve on it too."""
     sweep = continuation(ks, w=w, b_over_k=b_over_k, n=n, solver=cached_xec_model(n))
+    size = max(s.x.size + s.lam_g.size + s.lam_x.size for s in sweep)
+    states = np.full((len(sweep), size), np.nan)
+    for row, s in zip(states, sweep):
+        if s.method == "profile" and s.x.size + s.lam_g.size + s.lam_x.size == size:
+            row[:] = np.concatenate([s.x, s.lam_g, s.lam_x])
     return (np.array([s.profile for s in sweep]), np.array([s.energy for s in sweep]),
-            np.array([s.success for s in sweep]))
+            np.array([s.success for s in sweep]), states)
 
 
 @dataclass
@@ -82,6 +87,11 @@ class ProfileLibrary:
         Bulk modulus over rigidity used for every solve.
     version : str
         Package version that built it.
+    states : numpy.ndarray or None
+        ``(len(ws), len(ks), nx + ng + nx)``: each node's solution vector and multipliers
+        (``x, lam_g, lam_x`` of the model at ``n``; NaN where a node has none), from which a
+        fit's first solve is warm-started (:meth:`node_solution`); None in a library saved
+        without them.
     """
 
     ks: np.ndarray
@@ -92,6 +102,23 @@ class ProfileLibrary:
     n: int
     b_over_k: float
     version: str
+    states: np.ndarray | None = None
+
+    def node_solution(self, k: float, w: float, model):
+        """The node ``(k, w)``'s solution as ``model`` (an :class:`~xec_nlp.XECModel` of
+        the library's mesh) reads it, to warm-start a solve near it; None when ``(k, w)``
+        is not a node, the library keeps no states or the model is of another mesh."""
+        if self.states is None or getattr(model, "n", None) != self.n:
+            return None
+        ik = np.flatnonzero(np.isclose(self.ks, k, rtol=1e-12, atol=0.0))
+        iw = np.flatnonzero(np.isclose(self.ws, w, rtol=1e-12, atol=0.0))
+        if not (ik.size and iw.size and self.success[iw[0], ik[0]]):
+            return None
+        state = self.states[iw[0], ik[0]]
+        from_state = getattr(model, "solution_from_state", None)
+        if from_state is None or not np.all(np.isfinite(state)):
+            return None
+        return from_state(float(self.ks[ik[0]]), float(self.ws[iw[0]]), self.b_over_k * k, state)
 
     def curves(self, m: int = U_POINTS) -> np.ndarray:
         """Resampled profiles ``(len(ws), len(ks), m, 2)`` (cached per m)."""
@@ -111,9 +138,10 @@ class ProfileLibrary:
 
     def save(self, path) -> None:
         """One ``.npz`` file with the grid, profiles, parameters and package version."""
+        states = {} if self.states is None else {"states": self.states}
         np.savez_compressed(path, ks=self.ks, ws=self.ws, profiles=self.profiles,
                             energies=self.energies, success=self.success, n=self.n,
-                            b_over_k=self.b_over_k, version=self.version)
+                            b_over_k=self.b_over_k, version=self.version, **states)
 
     @classmethod
     def load(cls, path) -> "ProfileLibrary":
@@ -123,7 +151,8 @@ class ProfileLibrary:
         with np.load(path) as data:
             return cls(ks=data["ks"], ws=data["ws"], profiles=data["profiles"],
                        energies=data["energies"], success=data["success"], n=int(data["n"]),
-                       b_over_k=float(data["b_over_k"]), version=str(data["version"]))
+                       b_over_k=float(data["b_over_k"]), version=str(data["version"]),
+                       states=data["states"] if "states" in data.files else None)
 
 
 def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Executor | None = None,
@@ -167,7 +196,17 @@ def build_library(ks, ws, n=200, b_over_k=None, executor: concurrent.futures.Exe
     return ProfileLibrary(ks=ks, ws=ws, profiles=np.array([c[0] for c in columns]),
                           energies=np.array([c[1] for c in columns]),
                           success=np.array([c[2] for c in columns]), n=int(n), b_over_k=b_over_k,
-                          version=__version__)
+                          version=__version__, states=_stacked([c[3] for c in columns]))
+
+
+def _stacked(states):
+    """The columns' states as one array (padded with NaN where a column's vectors are
+    shorter: a column solved on another method)."""
+    size = max(s.shape[1] for s in states)
+    out = np.full((len(states), states[0].shape[0], size), np.nan)
+    for i, s in enumerate(states):
+        out[i, :, :s.shape[1]] = s
+    return out
 
 
 def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
@@ -179,7 +218,8 @@ def default_library(ks=DEFAULT_KS, ws=DEFAULT_WS, n=DEFAULT_N, b_over_k=None, *,
     b_over_k = b_over_k_from_poisson(PAPER_NU) if b_over_k is None else float(b_over_k)
     key = repr((tuple(np.round(ks, 10)), tuple(np.round(ws, 10)), int(n), round(b_over_k, 12),
                 __version__, sorted(COLD_OPTIONS.items()), sorted(WARM_OPTIONS.items()),
-                sorted(STEP_OPTIONS.items()), XECModel.secant_fraction, DEFAULT_CONTACT_POWER))
+                sorted(STEP_OPTIONS.items()), XECModel.secant_fraction, DEFAULT_CONTACT_POWER,
+                "states"))
     path = os.path.join(cache_dir(), f"library-{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz")
     if os.path.exists(path):
         try:

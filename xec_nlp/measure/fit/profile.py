@@ -247,7 +247,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         liquid = liquid_start(edge, library) if bond_free or bond else None
         if liquid is not None:              # gravity: a drop first, the library's spheres after
             starts = [liquid] + starts
-        best = attempt(starts[0], bond=bond)
+        best = attempt(starts[0], bond=bond, seed=_node(library, starts[0], model))
         others = None
     cap = max(6.0 * noise, 0.01 * edge.R0_guess)
     tried = 1
@@ -255,7 +255,7 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
         if others is not None:             # a warm start that went wrong: the library's best
             starts = [None] + library_starts(edge, library, sq_w, others)
         for start in starts[1:]:
-            other = attempt(start, bond=bond)
+            other = attempt(start, bond=bond, seed=_node(library, start, model))
             tried += 1
             if capped_cost(other, weights, cap) < capped_cost(best, weights, cap):
                 best = other
@@ -356,3 +356,16 @@ def fit_profile(x, z=None, library: ProfileLibrary | None = None, *, gamma=None,
                       misfit=misfit, k_upper_95=k_upper, k_lower_95=k_lower, flags=flags,
                       step=step, bond=float(theta[6]), bond_std=float(std[6]),
                       **young_angle(w, std[1]))
+
+
+def _node(library, start, model):
+    """The library's solution nearest to ``start`` ``(k, w, R0)``, to warm-start its first
+    solve from (a cold solve is the mesh sequence, some 5x a warm one); None without one.
+    A start off the grid (a drop's Young w) takes the node of the nearest w at its k."""
+    if start is None:
+        return None
+    k, w = start[0], start[1]
+    ks, ws = library.ks, library.ws
+    k = ks[np.argmin(np.abs(np.log(ks / k)))]
+    w = ws[np.argmin(np.abs(ws - w))]
+    return library.node_solution(k, w, model)
