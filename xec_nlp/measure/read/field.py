@@ -48,11 +48,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import pixels as px
 from .edges import EDGE_SIGMAS, EDGE_STEP, air_noise, edge_levels, is_rim
-from .outline import (SKIRT_PX, closed_on_glass, refined_line, rim_outline, standing,
-                      without_glass_blur, without_specks)
-from .segment import (_skimage, consensus_line, contour_points, fill_holes, phases,
-                      quarter_turns, smoothed, sphere_level)
+from .outline import (
+    SKIRT_PX,
+    closed_on_glass,
+    refined_line,
+    rim_outline,
+    standing,
+    without_glass_blur,
+    without_specks,
+)
+from .segment import (
+    _skimage,
+    consensus_line,
+    contour_points,
+    fill_holes,
+    phases,
+    quarter_turns,
+    smoothed,
+    sphere_level,
+)
 
 #: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
 #: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
@@ -235,13 +251,15 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
         turned = phases(view, inv)
         g, mask, inv, needle, air, dark = turned
     rows, cols = mask.shape
-    labels = ski.measure.label(mask)
-    bottom = np.bincount(labels[-depth:].ravel(), minlength=labels.max() + 1)
+    found = px.pieces(mask)
+    bottom = px.bottom_counts(found, mask.shape, depth)
     bottom[0] = 0
     if bottom.max() < 0.5 * depth * cols:
         raise ValueError("no glass band along the bottom of the view (nor along another border)")
-    glass = fill_holes(labels == np.argmax(bottom))
-    open_air = _air(mask, ski)
+    glass = fill_holes(px.whole(found, mask.shape, np.arange(bottom.size) == np.argmax(bottom)))
+    # the air: the bright pieces that reach the top border (streaks through the glass band
+    # reach the side borders only, a lensing spot or a pocket no border: neither is air)
+    open_air = px.reached_from_top(~mask, connectivity=2)
     banded = bool((~open_air[:, [0, -1]] & ~mask[:, [0, -1]]).any())   # bright streaks in it
     if banded:
         solid = ski.measure.label(~open_air)
@@ -281,7 +299,7 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
     else:
         level, dark = sphere_level(g, glass, air, dark)
         outline = contour_points(g, glass, level)
-    sizes = np.bincount(labels.ravel())
+    sizes = found[3].copy()
     sizes[0] = 0
     if not half_turned and not banded and np.argmax(sizes) == np.argmax(bottom):
         first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
@@ -305,30 +323,22 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
     return fld
 
 
-def _air(mask, ski):
-    """The air: the bright pieces that reach the top border.  Bright streaks through the
-    glass band (reflections in it) reach only the side borders, and holes in the dark phase
-    (a sphere's lensing spot, a pocket between touching spheres) no border: both belong to
-    the glass and the spheres, whose band had fallen apart into layers at the streaks
-    (every sphere read as a layer across the frame, cut by its borders)."""
-    bright = ski.measure.label(~mask)
-    reaches = np.zeros(bright.max() + 1, dtype=bool)
-    reaches[bright[0]] = True
-    reaches[0] = False
-    return reaches[bright]
-
-
 def _objects(above, line, glass):
     """The objects above the glass (module docs, step 3) and the specks' columns."""
     ski = _skimage()
     rows, cols = above.shape
-    labels = ski.measure.label(above)
+    held = px.pieces(above)
+    labels, a = held[0], held[1]
+    if held[2]:                                 # (filled bottom rows: the whole frame)
+        labels, a = px.full_labels(held, above.shape), 0
     found = []
-    for region in ski.measure.regionprops(labels):
+    for region in ski.measure.regionprops(labels) if labels.size else []:
         r0, c0, r1, c1 = region.bbox
-        rr, cc = region.coords[:, 0], region.coords[:, 1]
+        r0, r1 = r0 + a, r1 + a
+        coords = region.coords + np.array([a, 0])
+        rr, cc = coords[:, 0], coords[:, 1]
         lift = line[0] * cc + line[1] - rr                  # height of each pixel above the glass
-        found.append((c0, c1 - 1, float(lift.max()), float(lift.min()), region, r0))
+        found.append((c0, c1 - 1, float(lift.max()), float(lift.min()), (coords, r1, region.label), r0))
     tallest = max((f[2] for f in found), default=0.0)
     objects, specks = [], []
     for c0, c1, height, lowest, region, r0 in sorted(found, key=lambda f: f[0]):
@@ -336,13 +346,14 @@ def _objects(above, line, glass):
         if height < small:
             specks.append((int(c0), int(c1 - 1)))
             continue
+        coords, r1, label = region
         if lowest > FLOATING_PX and height - lowest < small:      # dirt floating in the air
-            specks.append((int(c0), int(c1 - 1), int(r0), int(region.bbox[2] - 1)))
+            specks.append((int(c0), int(c1 - 1), int(r0), int(r1 - 1)))
             continue
-        rr, cc = region.coords[:, 0], region.coords[:, 1]
+        rr, cc = coords[:, 0], coords[:, 1]
         top = int(np.argmin(rr))
         obj = FieldObject(columns=(int(c0), int(c1)), apex_px=(float(cc[top]), float(rr[top])),
-                          height_px=height, piece=int(region.label))
+                          height_px=height, piece=int(label))
         heights = np.zeros(c1 - c0 + 1)
         np.maximum.at(heights, cc - c0, line[0] * cc + line[1] - rr)
         chord = int((rr == 0).sum())
@@ -367,7 +378,7 @@ def _objects(above, line, glass):
         if right.columns[0] - left.columns[1] < TOUCH_PX:
             for o in (left, right):
                 o.refusal = o.refusal or "touching a neighbour at the glass: their feet meet"
-    return objects, specks, labels
+    return objects, specks, px.full_labels(held, above.shape)
 
 
 def _territories(objects, cols):

@@ -21,7 +21,8 @@ import math
 import numpy as np
 
 from .edges import EDGE_SIGMAS, EDGE_STEP, air_noise, edge_levels, is_rim
-from .pixels import bbox, dilate, erode, median
+from .pixels import bbox, bottom_counts, dilate, erode, full_labels, median, whole
+from .pixels import pieces as pieces_of
 from .segment import _skimage, contour_points, fill_holes
 
 #: how far above the glass line [px] a sphere's rim is joined to the glass band (its
@@ -85,10 +86,10 @@ def closed_on_glass(mask, line, objects, pieces):
 def standing(closed, line, pieces, piece):
     """The part of ``closed`` (:func:`closed_on_glass`) more than 2 px above the glass line
     that holds the piece ``piece`` of ``pieces``: an object with its inside filled."""
-    ski = _skimage()
     rows, cols = closed.shape
     ground = (line[0] * np.arange(cols) + line[1])[None, :]
-    labels = ski.measure.label(closed & (np.arange(rows)[:, None] < ground - 2.0))
+    found = pieces_of(closed & (np.arange(rows)[:, None] < ground - 2.0))
+    labels = full_labels(found, closed.shape)
     hit = labels[(pieces == piece) & (labels > 0)]
     return labels == (np.bincount(hit).argmax() if hit.size else -1)
 
@@ -100,13 +101,11 @@ def rim_outline(g, gs, closed, line, air, noise):
     (:func:`~xec_nlp.measure.read.edges.edge_levels`) are the glass band's under
     :data:`GLASS_BAND_PX`, above it those read without the band under the line (from
     :data:`SKIRT_PX` up)."""
-    ski = _skimage()
     rows, cols = closed.shape
-    labels = ski.measure.label(closed)
-    depth = max(2, rows // 100)
-    bottom = np.bincount(labels[-depth:].ravel(), minlength=labels.max() + 1)
+    found = pieces_of(closed)
+    bottom = bottom_counts(found, closed.shape, max(2, rows // 100))
     bottom[0] = 0
-    glass = labels == np.argmax(bottom)
+    glass = whole(found, closed.shape, np.arange(bottom.size) == np.argmax(bottom))
     rr = np.arange(rows)[:, None]
     ground = (line[0] * np.arange(cols) + line[1])[None, :]
     ring = _ring(glass)

@@ -186,9 +186,9 @@ def local_minimum(src, size, where):
     return out
 
 
-def reached_from_top(mask):
-    """The pixels of ``mask`` in pieces (4-connected, ``scipy.ndimage.label``) that touch its
-    top row.  Rows it fills from the top are one piece with that row, rows below its last
+def reached_from_top(mask, connectivity=1):
+    """The pixels of ``mask`` in pieces (4-connected, ``scipy.ndimage.label``; 8-connected
+    with ``connectivity=2``) that touch its top row.  Rows it fills from the top are one piece with that row, rows below its last
     True none: only the rows between are labelled."""
     from scipy import ndimage
     out = np.zeros(mask.shape, dtype=bool)
@@ -200,10 +200,104 @@ def reached_from_top(mask):
     if held.size == 0 or held[0] > 0:
         return out
     a, b = max(k - 1, 0), int(held[-1]) + 1
-    labels, _ = ndimage.label(mask[a:b])
+    labels, _ = ndimage.label(mask[a:b], structure=np.ones((3, 3), dtype=bool)
+                              if connectivity == 2 else None)
     reach = np.zeros(labels.max() + 1, dtype=bool)
     reach[labels[0]] = True
     reach[0] = False
     out[a:b] = reach[labels]
     out[:a] = True
     return out
+
+
+def _strips(mask):
+    """Rows of ``mask`` all False from the top and all True from the bottom."""
+    empty, full = ~mask.any(axis=1), mask.all(axis=1)
+    top = int(np.argmin(empty)) if not empty.all() else mask.shape[0]
+    bottom = int(np.argmin(full[::-1])) if not full.all() else mask.shape[0]
+    return top, bottom
+
+
+def pieces(mask, connectivity=2):
+    """The connected pieces of ``mask`` (``skimage.measure.label``, the same numbers),
+    labelled on the rows between those it leaves empty at the top and those it leaves
+    empty, or fills, at the bottom (filled rows: one piece with the row above them).
+    Returns ``(labels, a, filled, sizes)``: the labels of rows ``a`` on, whether the rows
+    after them are filled, the pieces' pixel counts (label 0: the background's there)."""
+    from scipy import ndimage
+    rows, cols = mask.shape
+    top, full = _strips(mask)
+    empty = _strips(~mask)[1]
+    a = min(top, rows)
+    b = rows - max(full - 1, 0) if full else rows - empty
+    b = max(a, b)
+    structure = np.ones((3, 3), dtype=bool) if connectivity == 2 else None
+    labels, count = ndimage.label(mask[a:b], structure=structure)
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    filled = bool(full) and b < rows and b > a
+    if filled:
+        sizes[labels[-1, 0]] += (rows - b) * cols
+    return labels, a, filled, sizes
+
+
+def whole(found, shape, keep):
+    """The full-frame mask of the pieces ``keep`` (a boolean per label, the background's
+    ignored) of :func:`pieces`' output ``found``."""
+    labels, a, filled, _ = found
+    out = np.zeros(shape, dtype=bool)
+    b = a + labels.shape[0]
+    out[a:b] = keep[labels]
+    out[a:b][labels == 0] = False
+    if filled:
+        out[b:] = keep[labels[-1, 0]]
+    return out
+
+
+def full_labels(found, shape):
+    """The full-frame label image of :func:`pieces`' output ``found``."""
+    labels, a, filled, _ = found
+    out = np.zeros(shape, dtype=labels.dtype)
+    b = a + labels.shape[0]
+    out[a:b] = labels
+    if filled:
+        out[b:] = labels[-1, 0]
+    return out
+
+
+def fill_holes(mask):
+    """``scipy.ndimage.binary_fill_holes(mask)``: the background pieces off the border
+    filled.  Rows all background at the top or the bottom are one piece with the border
+    (one of them is kept), rows all foreground there hold no background (left out): only
+    the rows between are labelled."""
+    from scipy import ndimage
+    rows = mask.shape[0]
+    bg_top, fg_bottom = _strips(mask)
+    fg_top, bg_bottom = _strips(~mask)
+    a, top_border = (bg_top - 1, True) if bg_top else (fg_top, fg_top == 0)
+    b, bottom_border = ((rows - bg_bottom + 1, True) if bg_bottom
+                        else (rows - fg_bottom, fg_bottom == 0))
+    if a >= b:
+        return mask.copy()
+    labels, count = ndimage.label(~mask[a:b])
+    outer = np.zeros(count + 1, dtype=bool)
+    border = [labels[:, 0], labels[:, -1]] + ([labels[0]] if top_border else []) + \
+        ([labels[-1]] if bottom_border else [])
+    outer[np.unique(np.concatenate(border))] = True
+    outer[0] = True
+    out = mask.copy()
+    out[a:b] |= ~outer[labels]
+    return out
+
+
+def bottom_counts(found, shape, depth):
+    """Pixels of each piece of :func:`pieces`' output ``found`` in the last ``depth`` rows."""
+    labels, a, filled, sizes = found
+    rows, cols = shape
+    b = a + labels.shape[0]
+    counts = np.zeros(sizes.size, dtype=np.int64)
+    lo = max(rows - depth, a)
+    if lo < b:
+        counts += np.bincount(labels[lo - a:].ravel(), minlength=sizes.size)
+    if filled:
+        counts[labels[-1, 0]] += (rows - max(b, rows - depth)) * cols
+    return counts

@@ -21,12 +21,12 @@ the outline means (glass, orientation, contact angles) is for
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .edges import is_rim
-from .orientation import (  # noqa: F401  (their home before the orientation module)
+
+# (the orientation's and the pixels' names were this module's before; still importable here)
+from .orientation import (  # noqa: F401  # noqa: F401
     PLAIN_SHARE,
     PLAIN_TILT_DEG,
     consensus_line,
@@ -34,7 +34,18 @@ from .orientation import (  # noqa: F401  (their home before the orientation mod
     quarter_turns,
     smoothed,
 )
-from .pixels import SMOOTH_PX, background, bbox, dilate, erode, median, percentiles  # noqa: F401
+from .pixels import (  # noqa: F401  # noqa: F401
+    SMOOTH_PX,
+    background,
+    bbox,
+    dilate,
+    erode,
+    fill_holes,
+    median,
+    percentiles,
+    pieces,
+    whole,
+)
 
 
 def available() -> bool:
@@ -152,21 +163,11 @@ def phases(img, inverted, seen=None):
     # lost pyDSA's contact)
     mask = g < 0.5 * (air_level + dark_level)
     mask, needle = _cut_needle(mask)
-    mask = ski.morphology.remove_small_objects(mask, max_size=max(int(2e-4 * mask.size), 16))
+    found = pieces(mask, connectivity=1)     # skimage.morphology.remove_small_objects
+    mask = mask & ~whole(found, mask.shape, found[3] <= max(int(2e-4 * mask.size), 16))
     if not mask.any():
         raise ValueError("no dark object in the image (is it brightfield? pass inverted=True otherwise)")
     return g, mask, bool(inverted), needle, air_level, dark_level
-
-
-def fill_holes(mask):
-    """``scipy.ndimage.binary_fill_holes`` by labelling the background once (3x faster on
-    a field of view; the same result: holes are background pieces off the border)."""
-    from scipy import ndimage
-    labels, count = ndimage.label(~mask)
-    outer = np.zeros(count + 1, dtype=bool)
-    outer[np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))] = True
-    outer[0] = True
-    return mask | ~outer[labels]
 
 
 def sphere_level(g, obj, air_level, dark_level):
@@ -186,12 +187,12 @@ def segment(img, inverted, known=None):
     whether a needle was cut off, and the air's and the object's grey (``img``:
     :func:`load_image`'s output; ``inverted``: None detects it; ``known``: the output of
     :func:`phases` for this image, when it was computed already)."""
-    ski = _skimage()
+    _skimage()                          # (scikit-image, the [image] extra, is needed)
     g, mask, inverted, needle, air_level, dark_level = known or phases(img, inverted)
-    labels = ski.measure.label(mask)
-    sizes = np.bincount(labels.ravel())
+    found = pieces(mask)
+    sizes = found[3].copy()
     sizes[0] = 0
-    obj = fill_holes(labels == np.argmax(sizes))
+    obj = fill_holes(whole(found, mask.shape, np.arange(sizes.size) == np.argmax(sizes)))
     if is_rim(g, obj, air_level):       # the glass's grey (traced at its own level)
         depth = max(2, obj.shape[0] // 100)
         bottom = obj[-4 * depth:]
