@@ -23,6 +23,9 @@ from .objective import SUBSTRATE_REACH, to_model_frame
 CAP = 0.05
 #: points of each node's profile in the score, and edge points scored
 NODE_POINTS = 48
+#: ... in the rough pass over every node (chords of 1/24 of the profile depart from it by
+#: a sagitta under 0.004 R0, a tenth of the distance cap)
+ROUGH_NODE_POINTS = 24
 EDGE_POINTS = 200
 BLOCK = 16
 #: at least this many (node, scale) pairs are scored on all points after the rough pass
@@ -55,6 +58,13 @@ def _scores(candidates, prof, folded, ww, cap):
     return out
 
 
+def _with_glass(curves, nodes):
+    """The nodes' resampled profiles ``(C, m + 1, 2)``, each led by the glass."""
+    prof = np.array([curves[iw, ik] for iw, ik in nodes])              # (C, m, 2)
+    glass = prof[:, :1] + np.array([SUBSTRATE_REACH, 0.0])
+    return np.concatenate([glass, prof], axis=1)
+
+
 def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list:
     """The ``count`` best ``(k, w, R0)`` starts, best first, from distinct nodes
     that are not grid neighbours of a better one."""
@@ -68,15 +78,14 @@ def library_starts(edge, library, sq_w, count=3, max_points=EDGE_POINTS) -> list
              if library.success[iw, ik]]
     if not nodes:
         raise ValueError("the profile library has no solved node to start from")
-    curves = library.curves(NODE_POINTS)
-    prof = np.array([curves[iw, ik] for iw, ik in nodes])              # (C, m, 2)
-    glass = prof[:, :1] + np.array([SUBSTRATE_REACH, 0.0])
-    prof = np.concatenate([glass, prof], axis=1)
+    prof, rough_prof = (_with_glass(library.curves(m), nodes) for m in (NODE_POINTS,
+                                                                        ROUGH_NODE_POINTS))
     cap = CAP * edge.R0_guess
     scales = (edge.apex / np.maximum(prof[:, -1, 1], 1e-9), np.full(len(nodes), edge.R0_guess))
     candidates = [(c, float(R0[c])) for R0 in scales for c in range(len(nodes))]
-    # every node at both scales on every fourth point, then the best tenth on all of them
-    rough = _scores(candidates, prof, folded[::4], ww[::4], cap)
+    # every node at both scales on every fourth point (and its coarser curve), then the
+    # best tenth on all of them
+    rough = _scores(candidates, rough_prof, folded[::4], ww[::4], cap)
     best = sorted(range(len(rough)), key=rough.__getitem__)[:max(KEEP, len(rough) // 10)]
     fine = [candidates[i] for i in best]
     scored = sorted(zip(_scores(fine, prof, folded, ww, cap), [c for c, _ in fine],
