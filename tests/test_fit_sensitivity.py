@@ -147,8 +147,9 @@ class _Counter:
 
 def test_a_fit_builds_nothing_once_its_model_exists(monkeypatch, field_library):
     """After one fit has built what the fits of a model need (the model, its gravity twin,
-    their KKT blocks), fits of other spheres (k 0.8 and 12, Bo held and freed, a stack's
-    warm start) construct no CasADi Function, ``nlpsol`` or symbolic derivative."""
+    their KKT blocks), fits of other spheres (edges of k 0.8 and 12, Bo held and freed, a
+    stack's warm start; two rendered frames of a stack through ``fit_field``) construct no
+    CasADi Function, ``nlpsol`` or symbolic derivative."""
     library = field_library
     model = xec_nlp.XECModel(n=library.n)
     bk = library.b_over_k
@@ -157,9 +158,15 @@ def test_a_fit_builds_nothing_once_its_model_exists(monkeypatch, field_library):
         prof = model.solve(k, w, b=bk * k).profile
         return syn.synthetic_edge(prof, R0=R0, noise=0.002, rng=rng)
 
+    def view(k, w, rng):
+        prof = model.solve(k, w, b=bk * k).profile
+        return syn.render_field([(prof, 15.0, 40.0)], 0.2, (300, 400), rng=rng)[0]
+
     x, z = edge(3.0, 1.8, 25.0, 0)
     xec_nlp.fit_profile(x, z, library, model=model)
     xec_nlp.fit_profile(x, z, library, model=model, bond="fit")
+    xec_nlp.fit_field(view(3.0, 1.8, 0), 0.2, library, model=model)
+    frames = [view(2.0, w, i) for i, w in enumerate((1.7, 1.75))]
     counter = _Counter(monkeypatch)
     fits = []
     for k, w, R0, rng in ((0.8, 1.6, 20.0, 1), (12.0, 1.9, 30.0, 2)):
@@ -167,6 +174,9 @@ def test_a_fit_builds_nothing_once_its_model_exists(monkeypatch, field_library):
         fits.append(xec_nlp.fit_profile(x, z, library, model=model))
         fits.append(xec_nlp.fit_profile(x, z, library, model=model, bond="fit"))
         fits.append(xec_nlp.fit_profile(x, z, library, model=model, warm_start=fits[-2]))
+    first = xec_nlp.fit_field(frames[0], 0.2, library, model=model)
+    second = xec_nlp.fit_field(frames[1], 0.2, library, model=model, warm_start=first)
+    fits += [first.spheres[0].fit, second.spheres[0].fit]
     assert all(fit.success for fit in fits)
     assert counter.calls == {}, counter.calls
 
