@@ -97,9 +97,9 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
 
     A glass along the left or right border is turned to the bottom first
     (:func:`~xec_nlp.measure.read.segment.quarter_turns`; ``EdgeMap.rotation`` says how).
-    ``_phases`` (private): ``(turns, phases, traced)`` of this image computed already (by
-    :func:`~xec_nlp.measure.read.field.read_field`, ``Field.first_phases``), not to segment
-    and trace it twice.
+    ``_phases`` (private): ``(turns, phases, traced[, image])`` of this image computed
+    already (by :func:`~xec_nlp.measure.read.field.read_field`, ``Field.first_phases``), not
+    to read, segment and trace it twice.
 
     Parameters
     ----------
@@ -122,11 +122,12 @@ def edges_from_image(image, pixel_size=1.0, *, inverted=None, z_down=False, max_
     """
     positive_length("pixel_size", pixel_size)
     pixel_size = float(pixel_size)
-    img = load_image(image)
+    # (the image as read_field was given it, when it comes with its phases)
+    img = _phases[3] if _phases is not None and len(_phases) > 3 else load_image(image)
     turns = quarter_turns(img) if _phases is None else _phases[0]
     img = np.rot90(img, turns) if turns else img
     warnings = image_warnings(img)
-    known, traced = (None, None) if _phases is None else _phases[1:]
+    known, traced = (None, None) if _phases is None else _phases[1:3]
     if traced is None:
         g, obj, level, inv, needle, air_level, dark_level = segment(img, inverted, known)
     else:

@@ -116,7 +116,8 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         fits every sphere's Bond number.
     warm_start : FieldFit, optional
         The fit of the previous frame of a stack: each sphere starts from the fit of
-        the sphere nearest to it there (within that one's radius; else from the library).
+        the sphere nearest to it there (within that one's radius; else from the library),
+        and the frame is read with that frame's contrast and turns (not read again).
 
     Returns
     -------
@@ -133,15 +134,19 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
     options = dict(gamma=gamma, length_unit=length_unit, model=model,
                    contact_mask_px=contact_mask_px, move_grey_glass=move_grey_glass, bond=bond,
                    density_difference=density_difference)
+    decided = _decisions(warm_start)        # the previous frame's (inverted, quarter turns)
     try:
-        fld = read_field(img, inverted=inverted)
+        fld = read_field(img, inverted=inverted, known=decided)
     except ValueError as err:
         fld, why = None, str(err)
     single = (fld is not None and len(fld.objects) == 1 and fld.objects[0].refusal is None
               and not fld.banded)
     if fld is None or single:
         known = fld.first_phases if fld is not None else None
-        emap = edges_from_image(image, pixel_size, inverted=inverted, z_down=None, _phases=known)
+        emap = edges_from_image(image if known is None else img, pixel_size, z_down=None,
+                                _phases=known,
+                                inverted=inverted if inverted is not None or decided is None
+                                else decided[0])
         if fld is not None:
             emap.warnings.extend(w for w in fld.objects[0].warnings if w not in emap.warnings)
         fit = fit_edge_map(emap, library, warm_start=_nearest(warm_start, None), **options)
@@ -178,6 +183,18 @@ def fit_field(image, pixel_size, library=None, *, gamma=None, length_unit=1e-6, 
         result.fit = fit
         result.x_px, result.y_px = _position(fit)
     return out
+
+
+def _decisions(previous: FieldFit | None):
+    """``(inverted, quarter turns)`` of the previous frame's reading (its field's, or its
+    one sphere's edge map's), for :func:`~xec_nlp.measure.read.field.read_field` to take
+    instead of reading them again; None without one."""
+    if previous is None:
+        return None
+    if previous.field is not None:
+        return previous.field.inverted, previous.field.turns
+    emaps = [f.edge_map for f in previous.fits if getattr(f, "edge_map", None) is not None]
+    return (emaps[0].inverted, emaps[0].rotation) if emaps else None
 
 
 def _nearest(previous: FieldFit | None, at):

@@ -50,6 +50,14 @@ import numpy as np
 
 from . import pixels as px
 from .edges import EDGE_SIGMAS, EDGE_STEP, air_noise, edge_levels, is_rim
+from .objects import (  # noqa: F401
+    FLOATING_PX,
+    SPECK_HEIGHT_PX,
+    TOUCH_PX,
+    FieldObject,
+    _objects,
+    _territories,
+)
 from .outline import (
     SKIRT_PX,
     closed_on_glass,
@@ -69,45 +77,6 @@ from .segment import (
     smoothed,
     sphere_level,
 )
-
-#: pieces of the dark phase above the glass lower than this [px] (or than 5 % of the
-#: tallest object) are dust; a sphere that small (R0 of 4 px) holds no shape to fit
-SPECK_HEIGHT_PX = 8.0
-#: an object whose lowest point is this far above the glass line [px] does not stand on it
-FLOATING_PX = 4.0
-#: feet of two objects closer than this [px] at 2 px above the glass touch
-TOUCH_PX = 3.0
-
-
-@dataclass
-class FieldObject:
-    """One object on (or above) the glass of a field of view.
-
-    Attributes
-    ----------
-    columns : tuple of int
-        First and last column of its footprint 2 px above the glass (turned frame).
-    territory : tuple of int
-        The columns of the frame's outline that belong to it.
-    apex_px : tuple of float
-        ``(column, row)`` of its highest point (turned frame).
-    height_px : float
-        Height of its top above the glass line [px].
-    refusal : str or None
-        Why it is not fitted (cut by a border, touching a neighbour, not on the
-        glass); None for a sphere to fit.
-    warnings : list of str
-    piece : int
-        Its label among the pieces above the glass (the reading's own bookkeeping).
-    """
-
-    columns: tuple
-    territory: tuple = (0, 0)
-    apex_px: tuple = (math.nan, math.nan)
-    height_px: float = 0.0
-    refusal: str | None = None
-    warnings: list = field(default_factory=list)
-    piece: int = field(default=0, repr=False)
 
 
 @dataclass
@@ -136,7 +105,7 @@ class Field:
     shape : tuple
         Rows and columns of the turned frame (``g`` may be dropped to save memory).
     first_phases : tuple or None
-        ``(quarter turns, segment.phases output, traced)`` of the view before a half turn
+        ``(quarter turns, segment.phases output, traced, image)`` of the view before a half turn
         (the segmentation a single-sphere fit of the same image reuses); ``traced`` is
         ``(object mask, outline level, object grey, outline)`` when the glass component is
         the largest dark one (then :func:`~xec_nlp.measure.read.segment.segment` would trace
@@ -145,6 +114,9 @@ class Field:
         Whether the glass band holds bright layers a single view's segmentation leaves
         out (streaks reaching the side borders: the band falls apart into layers there);
         such a view is read as a field even with one sphere in it.
+    turns : int
+        The quarter turns read off the borders, before any half turn (``rotation``'s
+        part that :func:`read_field` takes from a previous frame).
     """
 
     g: np.ndarray
@@ -161,6 +133,7 @@ class Field:
     shape: tuple = ()
     first_phases: tuple | None = field(default=None, repr=False)
     banded: bool = False
+    turns: int = 0
 
     def glass_row(self, col):
         slope, icpt = self.line
@@ -193,16 +166,7 @@ def _envelope(glass):
     return top
 
 
-def _two_tops(heights):
-    """Whether an object's height profile has two tops (two objects merged): a dip
-    between higher columns on both sides of it, deeper than 5 px and 15 % of the height
-    (the smaller top's prominence)."""
-    h = np.convolve(heights, np.ones(5) / 5, mode="same")
-    dip = np.minimum(np.maximum.accumulate(h), np.maximum.accumulate(h[::-1])[::-1]) - h
-    return float(dip.max()) > max(5.0, 0.15 * float(h.max()))
-
-
-def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
+def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0, known=None) -> Field:
     """The glass line and the objects of a field of view (module docs); ``img`` is
     :func:`~xec_nlp.measure.read.segment.load_image`'s output.
 
@@ -211,11 +175,18 @@ def read_field(img, *, inverted=None, max_tilt_deg=8.0, rng=0) -> Field:
     side glass; when no glass band is found at the bottom or the top, or the one found
     there has no sphere to fit on it (a sphere cut by the bottom border read as glass),
     the view is read turned by a quarter each way, and taken so if that shows a sphere
-    to fit."""
-    seen = smoothed(img)                  # the smoothed frame, read by the turns and phases
-    turns = quarter_turns(img, seen)
+    to fit.  ``known``: ``(inverted, quarter turns)`` read off the previous frame of the
+    same recording (``Field.inverted``, ``Field.turns``), taken instead of reading them
+    again (``inverted`` given wins)."""
+    decided, turns = known if known is not None else (None, None)
+    decided = inverted if inverted is not None else decided
+    seen = smoothed(img) if turns is None or decided is None else None
+    if turns is None:
+        turns = quarter_turns(img, seen)
+    if seen is None and turns == 0:
+        seen = (px.smooth(img), None)        # (no decision left that needs its threshold)
     try:
-        fld, failure = _read_turned(img, turns, inverted, max_tilt_deg, rng,
+        fld, failure = _read_turned(img, turns, decided, max_tilt_deg, rng,
                                     seen if turns == 0 else None), None
     except ValueError as err:
         if turns or "no glass band" not in str(err):
@@ -239,10 +210,11 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
     when the glass is then along the top); ``smooth``: the turned view's
     :func:`~xec_nlp.measure.read.segment.smoothed`, when computed already."""
     ski = _skimage()
+    quarter = turns
     view = np.rot90(img, turns) if turns else img
     seen = phases(view, inverted, smooth)
     g, mask, inv, needle, air, dark = seen
-    first = (turns, seen, None)
+    first = (turns, seen, None, img)
     depth = max(2, mask.shape[0] // 100)
     half_turned = mask[:depth].mean() > mask[-depth:].mean()     # the glass along the top
     if half_turned:
@@ -302,16 +274,16 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
     sizes = found[3].copy()
     sizes[0] = 0
     if not half_turned and not banded and np.argmax(sizes) == np.argmax(bottom):
-        first = (turns, seen, (glass, level, dark, outline))       # as a single view reads it
+        first = (turns, seen, (glass, level, dark, outline), img)  # as a single view reads it
     elif rim and not banded:    # a rim's outline, closed and traced here, in the turned view
-        first = (turns, turned if half_turned else seen, (glass, level, dark, outline))
+        first = (turns, turned if half_turned else seen, (glass, level, dark, outline), img)
     line, sigma = refined_line(outline, line, [(o.columns[0], o.columns[1],
                                             6.0)
                                            for o in objects], cols)
     outline = without_specks(outline, line, specks)
     fld = Field(g=g, rotation=turns, line=line, noise_px=sigma, outline=outline, objects=objects,
                 level=level, levels=(air, dark), inverted=inv, specks=len(specks), shape=g.shape,
-                first_phases=first, banded=banded)
+                first_phases=first, banded=banded, turns=quarter)
     if needle:
         fld.warnings.append("a needle or pipette reaching down from the top border was cut off")
     if specks:
@@ -321,75 +293,6 @@ def _read_turned(img, turns, inverted, max_tilt_deg, rng, smooth=None) -> Field:
                             "to bring the glass to the bottom")
     _territories(objects, cols)
     return fld
-
-
-def _objects(above, line, glass):
-    """The objects above the glass (module docs, step 3) and the specks' columns."""
-    ski = _skimage()
-    rows, cols = above.shape
-    held = px.pieces(above)
-    labels, a = held[0], held[1]
-    if held[2]:                                 # (filled bottom rows: the whole frame)
-        labels, a = px.full_labels(held, above.shape), 0
-    found = []
-    for region in ski.measure.regionprops(labels) if labels.size else []:
-        r0, c0, r1, c1 = region.bbox
-        r0, r1 = r0 + a, r1 + a
-        coords = region.coords + np.array([a, 0])
-        rr, cc = coords[:, 0], coords[:, 1]
-        lift = line[0] * cc + line[1] - rr                  # height of each pixel above the glass
-        found.append((c0, c1 - 1, float(lift.max()), float(lift.min()), (coords, r1, region.label), r0))
-    tallest = max((f[2] for f in found), default=0.0)
-    objects, specks = [], []
-    for c0, c1, height, lowest, region, r0 in sorted(found, key=lambda f: f[0]):
-        small = max(SPECK_HEIGHT_PX, 0.05 * tallest)
-        if height < small:
-            specks.append((int(c0), int(c1 - 1)))
-            continue
-        coords, r1, label = region
-        if lowest > FLOATING_PX and height - lowest < small:      # dirt floating in the air
-            specks.append((int(c0), int(c1 - 1), int(r0), int(r1 - 1)))
-            continue
-        rr, cc = coords[:, 0], coords[:, 1]
-        top = int(np.argmin(rr))
-        obj = FieldObject(columns=(int(c0), int(c1)), apex_px=(float(cc[top]), float(rr[top])),
-                          height_px=height, piece=int(label))
-        heights = np.zeros(c1 - c0 + 1)
-        np.maximum.at(heights, cc - c0, line[0] * cc + line[1] - rr)
-        chord = int((rr == 0).sum())
-        if c0 <= 1 or c1 >= cols - 2:
-            obj.refusal = f"cut by the {'left' if c0 <= 1 else 'right'} border of the view: not whole"
-        elif rr.max() >= rows - 2:
-            obj.refusal = ("cut by the bottom border of the view: where it meets the glass is "
-                           "out of the frame")
-        elif chord > 0.5 * (c1 - c0 + 1):
-            obj.refusal = (f"cut by the top border over {chord} px of its {c1 - c0 + 1} px width: "
-                           "too little of it is seen")
-        elif lowest > FLOATING_PX:
-            obj.refusal = (f"not standing on the glass: its lowest point is {lowest:.0f} px above "
-                           "the glass line")
-        elif _two_tops(heights):
-            obj.refusal = "touching a neighbour: two objects merged into one outline"
-        elif chord:
-            obj.warnings.append(f"its top is clipped by the top border over {chord} px: fitted "
-                                "on the edge that is seen")
-        objects.append(obj)
-    for left, right in zip(objects[:-1], objects[1:]):
-        if right.columns[0] - left.columns[1] < TOUCH_PX:
-            for o in (left, right):
-                o.refusal = o.refusal or "touching a neighbour at the glass: their feet meet"
-    return objects, specks, px.full_labels(held, above.shape)
-
-
-def _territories(objects, cols):
-    """Each object's columns of the outline: to the midpoints between it and its
-    neighbours, at most its own width beyond its foot."""
-    for i, o in enumerate(objects):
-        c0, c1 = o.columns
-        width = c1 - c0 + 1
-        lo = 0 if i == 0 else 0.5 * (objects[i - 1].columns[1] + c0)
-        hi = cols - 1 if i == len(objects) - 1 else 0.5 * (c1 + objects[i + 1].columns[0])
-        o.territory = (int(max(lo, c0 - width)), int(min(hi, c1 + width)))
 
 
 def object_points(fld: Field, obj: FieldObject) -> np.ndarray:

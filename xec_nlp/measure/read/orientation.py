@@ -127,15 +127,17 @@ def is_inverted(g, threshold) -> bool:
     bottom_bright = bool(np.median(bright[-max(2, g.shape[0] // 20):]) > 0.5)
     if top_bright == bottom_bright:
         return not top_bright
-    if min(g.shape) >= 2 * REDUCED_MIN_PX:
-        reduced, agreed = _bulging_phase(g[::2, ::2], bright[::2, ::2], top_bright)
-        if agreed:
-            return reduced
+    for step in (4, 2):
+        if min(g.shape) >= step * REDUCED_MIN_PX:
+            reduced, agreed = _bulging_phase(g[::step, ::step], bright[::step, ::step], top_bright)
+            if agreed:
+                return reduced
     return _bulging_phase(g, bright, top_bright)[0]
 
 
-#: :func:`is_inverted` reads a frame at least twice this size [px] on every other row and
-#: column first, and keeps that reading when both phases' departures there agree
+#: :func:`is_inverted` reads a frame on every fourth (then every other) row and column
+#: first, when that leaves this many pixels [px] across, and keeps that reading when both
+#: phases' departures there agree
 REDUCED_MIN_PX = 150
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from .edges import is_rim
 
 # (the orientation's and the pixels' names were this module's before; still importable here)
-from .orientation import (  # noqa: F401  # noqa: F401
+from .orientation import (  # noqa: F401
     PLAIN_SHARE,
     PLAIN_TILT_DEG,
     consensus_line,
@@ -34,7 +34,7 @@ from .orientation import (  # noqa: F401  # noqa: F401
     quarter_turns,
     smoothed,
 )
-from .pixels import (  # noqa: F401  # noqa: F401
+from .pixels import (
     SMOOTH_PX,
     background,
     bbox,
