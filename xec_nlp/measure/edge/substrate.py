@@ -207,7 +207,9 @@ def find_substrate(points, *, max_tilt_deg=8.0, rng=0):
     tau0 = max(0.01 * extent, 2 * cell)
     gap = max(20 * cell, 0.05 * extent)
     normal = np.column_stack([-np.sin(tilts), np.cos(tilts)])
-    across = reps @ normal.T - np.sum(anchors * normal, axis=1)
+    # (reps @ normal.T, written out: a product over two coordinates is no work for BLAS)
+    across = (reps[:, :1] * normal[:, 0] + reps[:, 1:] * normal[:, 1]
+              - np.sum(anchors * normal, axis=1))
     inlier = np.abs(across) < tau0
     x_order = np.argsort(reps[:, 0])
     valid = _end_reaching(x_order, inlier, off_weight, weights)
