@@ -98,3 +98,33 @@ def test_meniscus_refuses_what_it_cannot_do():
     from xec_nlp.analyse.landscape import kkt_residuals    # its model is found (the cached one)
     res = kkt_residuals(xec_nlp.solve_xec(1.0, 1.9, n=20, method="meniscus"))
     assert res["constraint_violation"] < 1e-8 and res["stationarity"] < 1e-6
+
+
+def test_the_predictor_extrapolates_about_the_sphere_and_a_walk_switches_method_warm():
+    """MeniscusModel.predict: the cubic through four meniscus solutions, about the cap's
+    sphere, keeps every vertex outside it and lands near the next solution; the walk of
+    the default model (auto: the meniscus from k = 30) starts its first meniscus point
+    from the last profile point, at the cold solve's minimum."""
+    from xec_nlp.solve.meniscus_model import _about_sphere
+    ks = list(np.geomspace(10, 200, 10))
+    sweep = xec_nlp.continuation(ks, w=1.95, n=100, start=10)
+    men = [s for s in sweep if s.method == "meniscus"]
+    assert sweep.all_succeeded and len(men) >= 6
+    model = xec_nlp.solve.api.cached_auto_model(100).meniscus
+    layout = model.nlp.layout
+    back = _about_sphere(layout, _about_sphere(layout, men[0].x), inverse=True)
+    assert np.allclose(back, men[0].x, rtol=0, atol=1e-12)
+    coords = [math.log(s.params.k) for s in men[:4]]
+    start = model.predict(men[:4], coords, math.log(men[4].params.k))
+    blocks = layout.blocks
+    phi = blocks["phi"]
+    assert abs(start.x[phi][0] - men[4].x[phi][0]) < 0.1 * abs(men[3].x[phi][0] - men[4].x[phi][0])
+    rho, z = start.x[blocks["rho"]][1:], start.x[blocks["z"]]
+    centre = start.x[blocks["h"]][0] - start.x[blocks["R"]][0]
+    assert np.all(np.hypot(rho, z - centre) > start.x[blocks["R"]][0])
+    assert model.predict(men[:1], coords[:1], coords[1]) is None
+    for sol in men:
+        cold = MeniscusModel(n=model.n).solve(sol.params.k, 1.95, 1.0, sol.params.b)
+        assert sol.energy == pytest.approx(cold.energy, abs=1e-9)
+        if sol is men[0]:
+            assert sol.iterations < cold.iterations     # started from the profile point

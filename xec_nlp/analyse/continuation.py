@@ -305,7 +305,11 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         in ``[0, 1]`` is the fraction of the secant step taken (0: the last
         solution itself); ``True`` takes the model's measured choice,
         ``solver.secant_fraction`` (1 where a model does not say; 0.5 for the
-        full-profile XEC model, see :attr:`XECModel.secant_fraction`).
+        full-profile XEC model, see :attr:`XECModel.secant_fraction`); with ``True``
+        a model with a ``predict`` method of its own (the meniscus model and the
+        default ``method="auto"`` one after a meniscus point:
+        :meth:`~xec_nlp.solve.meniscus_model.MeniscusModel.predict`, a cubic through the
+        last four solutions) starts the step from that instead.
     check_branches : bool
         Check a step against a cold solve of the same point where it is in doubt
         (:func:`_doubt`: its contact radius misses the secant's prediction by more than
@@ -344,6 +348,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
     if solver is None:   # the model solve_xec / solve_tea use: built once per process
         solver = cached_auto_model(n) if model == "xec" else cached_tea_model(n)
     fraction = _secant_fraction(predictor, solver)
+    # a model's own predictor (``predictor=True``): it sees up to ``predictor_points`` solutions
+    own = (getattr(solver, "predict", None)
+           if isinstance(predictor, (bool, np.bool_)) and predictor else None)
+    kept = max(2, int(getattr(solver, "predictor_points", 2))) if own is not None else 2
     axis = _Axis(vary)
     order = np.argsort(arr)
     sorted_values = arr[order]
@@ -391,7 +399,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
             v = float(sorted_values[j])
             last_good = history[-1] if history else None
             v_prev = float(sorted_values[j - direction]) if last_good is None else value_of(last_good)
-            warm = _predict(history, v, value_of, axis, fraction)
+            warm = None if own is None or not history else own(
+                history, [axis.coord(value_of(h)) for h in history], axis.coord(v))
+            if warm is None:
+                warm = _predict(history[-2:], v, value_of, axis, fraction)
             halved = sweep.extra_solves
             sol = step(v_prev, v, warm, 0)
             retried = sweep.extra_solves > halved
@@ -399,7 +410,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
                 sol = step(v_prev, v, last_good, 0)  # predictor overshot
                 retried = True
             if sweep.checked and sol.success:
-                reason = _doubt(sol, history, v, value_of, axis, retried)
+                reason = _doubt(sol, history[-2:], v, value_of, axis, retried)
                 if reason is not None:
                     t0 = time.perf_counter()
                     cold = solve(v, None)
@@ -412,7 +423,7 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
                     sweep.checks_skipped += 1
             record(j, sol)
             if sol.success:
-                history = (history + [sol])[-2:]
+                history = (history + [sol])[-kept:]
             j += direction
     sweep.solutions = [results[i] for i in range(len(values_in))]
     return sweep

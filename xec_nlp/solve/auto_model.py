@@ -69,6 +69,18 @@ class AutoXECModel:
         """The secant fraction of a continuation step from ``solution`` (its method's)."""
         return (XECModel if solution.method == "profile" else MeniscusModel).secant_fraction
 
+    #: solutions a continuation keeps for :meth:`predict` (the meniscus model's)
+    predictor_points = MeniscusModel.predictor_points
+
+    def predict(self, history, coords, target) -> Solution | None:
+        """A continuation step's start from the last solutions (oldest first, at walk
+        coordinates ``coords``): the meniscus model's extrapolation
+        (:meth:`MeniscusModel.predict`) after a meniscus solution, else None (the walk's
+        own secant)."""
+        if not history or history[-1].method != "meniscus":
+            return None
+        return self.meniscus.predict(history, coords, target)
+
     @property
     def hessian_path(self) -> str:
         return self.profile.hessian_path

@@ -56,6 +56,16 @@ WARM_OPTIONS = {"warm_start_init_point": "yes", "mu_init": 1e-9, "barrier_tol_fa
 #: solve (its start is an interpolated coarse mesh): there it changed which of
 #: two nearby minima seven extreme cases of the stability grid (w = 1.999) end in.
 STEP_OPTIONS = {"mu_init": 1e-12}
+#: Extra options of a meniscus model's step from another meniscus solution (on top of
+#: :data:`WARM_OPTIONS`), the meniscus's :data:`STEP_OPTIONS`: its continuation starts
+#: from a cubic extrapolation about the cap's sphere
+#: (:meth:`xec_nlp.solve.meniscus_model.MeniscusModel.predict`), so close that lowering
+#: the barrier from 1e-9 was most of a step's work.  Measured with it on the paper's sweep
+#: (w = 1.95, 50 segments at k = 35-200): 3 iterations a step against 10 from 1e-9 (the
+#: secant and 1e-9 took 14-15); on 25-point meniscus walks over k = 0.5-50 (n = 50; w =
+#: 1.95, 1, 0.5) 338, 481 and 362 iterations against 387, 538 and 651 from 1e-9 and
+#: 1369, 576 and 802 with the secant and 1e-9, the same energies.
+MENISCUS_STEP_OPTIONS = {"mu_init": 1e-12}
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 

@@ -7,11 +7,16 @@ mesh sequencing as usual), which locates the detach point; a 12-segment
 meniscus is laid over that part of the profile and solved, then meshes 4x
 finer in turn up to ``n``, each warm-started from the last (as the full
 profile's cold path).  A warm solve starts from a
-previous meniscus solution of the same mesh (primal and multipliers).
+previous meniscus solution of the same mesh (primal and multipliers), or from a
+full profile's solution (a walk that changes method: the profile's foot is laid on the
+coarse meniscus and refined, with no full-profile solve of its own).  A continuation
+extrapolates the last meniscus solutions in coordinates about the cap's sphere
+(:meth:`MeniscusModel.predict`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -24,8 +29,8 @@ from ..model.solution import Solution
 from ..model.terms import ADHESION, SPLIT_ADHESION, SPLIT_SURFACE, SPLIT_TERMS, SURFACE, model_terms
 from ..model.terms import has_gravity, with_gravity
 from ..transcribe import meniscus
-from .ipopt import (COLD_OPTIONS, WARM_OPTIONS, CompiledNLP, check_options, merged_options,
-                    one_solve_at_a_time)
+from .ipopt import (COLD_OPTIONS, MENISCUS_STEP_OPTIONS, WARM_OPTIONS, CompiledNLP,
+                    check_options, merged_options, one_solve_at_a_time)
 from .outcome import check_warm_start, finish as _finish, param_vector as _param_vector
 from .outcome import solution as _solution
 from .tea_model import TEAModel
@@ -78,6 +83,8 @@ class MeniscusModel:
     #: :attr:`XECModel.secant_fraction`): the full step, measured (half of it
     #: doubled the iterations of a w = 1 sweep at n = 25 and 50).
     secant_fraction = 1.0
+    #: Solutions a continuation keeps for :meth:`predict` (a cubic through four).
+    predictor_points = 4
 
     def __init__(self, n: int = 100, start_n: int = 128, coarse_n: int = 12, *, terms=None,
                  elastic=None, split: bool = False, **options):
@@ -137,12 +144,15 @@ class MeniscusModel:
 
     @functools.cached_property
     def _warm(self) -> CompiledNLP:
-        """The solver of a step from another meniscus solution.  (Starting IPOPT at the final
-        barrier parameter, as the full profile's steps do, saved 2 of 13 iterations a step at
+        """The solver of a step from another meniscus solution: IPOPT starts at the final
+        barrier parameter, as the full profile's steps do (:data:`MENISCUS_STEP_OPTIONS`).
+        (With the secant predictor in ``(rho, z)`` that saved 2 of 13 iterations a step at
         k >= 30 but cost more than it saved on a walk over k = 0.5-50, where more warm steps
-        land on the hugging minimum and are redone cold: measured, not taken.)"""
-        return CompiledNLP(self._cold.nlp, merged_options({**COLD_OPTIONS, **WARM_OPTIONS},
-                                                          self.options), "meniscus_warm", "sx")
+        landed on the hugging minimum and were redone cold; from :meth:`predict` it saves
+        most of each step: measured, :data:`MENISCUS_STEP_OPTIONS`.)"""
+        options = {**COLD_OPTIONS, **WARM_OPTIONS, **MENISCUS_STEP_OPTIONS}
+        return CompiledNLP(self._cold.nlp, merged_options(options, self.options),
+                           "meniscus_warm", "sx")
 
     @property
     def nlp(self):
@@ -154,12 +164,25 @@ class MeniscusModel:
         law = next((t for t in self.terms if t.name == "hertz"), None)
         return TEAModel(self.n, elastic=law)
 
-    def _cold_path(self, params, p):
+    def _starts_from_profile(self, warm_start) -> bool:
+        """True when ``warm_start`` is a converged full profile with a foot, from which the
+        coarse meniscus can start instead of a full-profile solve of its own (a walk of
+        :class:`~xec_nlp.solve.auto_model.AutoXECModel` changing method: measured on the
+        paper's sweep, 30 iterations and 35 ms from the last profile point against 58 and
+        62 ms cold, the same minimum)."""
+        return (warm_start is not None and not self.split and warm_start.method == "profile"
+                and warm_start.success and warm_start.profile is not None
+                and warm_start.foot_volume > 0)
+
+    def _cold_path(self, params, p, first=None):
         """Full profile -> coarse meniscus (cold) -> finer meshes (warm) -> ``n``; the
-        fine mesh cold from the full profile if a stage fails."""
-        first = self.start.solve(params.k, params.w, params.s, params.b, bond=params.bond,
-                                 bond_fluid=params.bond_fluid, raise_on_failure=False)
-        iterations = first.iterations
+        fine mesh cold from the full profile if a stage fails.  ``first``: a full
+        profile to start from (a neighbour's); a start of its own is solved otherwise."""
+        iterations = 0
+        if first is None:
+            first = self.start.solve(params.k, params.w, params.s, params.b, bond=params.bond,
+                                     bond_fluid=params.bond_fluid, raise_on_failure=False)
+            iterations = first.iterations
         stages = self._stages if self.coarse_n < self.n else []    # last: the fine mesh
         res = None
         if stages:
@@ -182,6 +205,44 @@ class MeniscusModel:
             res = self._cold.run(x0, p)
             iterations += res["iterations"]
         return res, iterations
+
+    def predict(self, history, coords, target) -> Solution | None:
+        """The start of a continuation step at walk coordinate ``target`` from the last
+        solutions ``history`` (at ``coords``, oldest first): the trailing run of this
+        model's meniscus solutions, up to :attr:`predictor_points`, extrapolated by the
+        polynomial through them (cubic through four), with the last one's multipliers;
+        None where there are fewer than two (the walk takes the last solution itself).
+
+        The vertices go about the cap's sphere, as polar angle and log height above it
+        (:func:`_about_sphere`): near the detach point the meniscus hugs the sphere, so
+        in ``(rho, z)`` a curved extrapolation puts vertices inside it and the step ends
+        where the last arcs bind (:meth:`_arcs_bind`: solved cold), and the energy is so
+        flat in the detach angle that IPOPT halves an error in it an iteration at a
+        time.  Measured on the paper's sweep (w = 1.95, 50 segments, k = 35-200): 10
+        iterations a step with the secant, 3 with the cubic about the sphere (with
+        :data:`MENISCUS_STEP_OPTIONS`), the same energies (1e-13)."""
+        size = self.nlp.x.numel()
+        run = []
+        for sol, c in zip(reversed(history), reversed(coords)):
+            if sol.method != "meniscus" or sol.x.size != size or len(run) == self.predictor_points:
+                break
+            run.append((float(c), sol))
+        run.reverse()
+        while len(run) >= 2:
+            weights = _extrapolation_weights([c for c, _ in run], float(target))
+            if weights is not None and np.abs(weights).sum() <= MAX_EXTRAPOLATION_GAIN:
+                break
+            run = run[1:]                  # irregular steps: a lower order
+        if len(run) < 2:
+            return None
+        layout = self.nlp.layout
+        ys = [_about_sphere(layout, sol.x) for _, sol in run]
+        y = sum(w * yi for w, yi in zip(weights, ys))
+        logs = np.array([yi[layout.blocks["z"]] for yi in ys])
+        y[layout.blocks["z"]] = np.clip(y[layout.blocks["z"]], logs.min(axis=0) - 2.0,
+                                        logs.max(axis=0) + 2.0)
+        last = run[-1][1]
+        return dataclasses.replace(last, x=_about_sphere(layout, y, inverse=True))
 
     def _arcs_bind(self, res) -> bool:
         """True when an arc-middle exclusion holds the meniscus off the cap: the mesh's
@@ -230,6 +291,8 @@ class MeniscusModel:
         if warm_start is not None and warm_start.method == "meniscus" and warm_start.n == self.n:
             res = self._warm.run(warm_start.x, p, warm_start.lam_g, warm_start.lam_x)
             iterations = res["iterations"]
+        elif self._starts_from_profile(warm_start):
+            res, iterations = self._cold_path(params, p, first=warm_start)
         if res is None or not res["success"] or self._arcs_bind(res):
             sequenced, its = self._cold_path(params, p)
             res, iterations = sequenced, iterations + its
@@ -285,6 +348,40 @@ class MeniscusModel:
                      **({"gravity": dry.terms["gravity"]} if "gravity" in dry.terms else {})}
         dry.notes.append(f"dry cap: no foot (dV = 0); {note}")
         return dry
+
+
+#: a predictor whose extrapolation weights sum (in absolute value) above this drops its
+#: oldest point (cubic on equal steps: 15)
+MAX_EXTRAPOLATION_GAIN = 20.0
+
+
+def _extrapolation_weights(coords, target):
+    """Lagrange weights of the polynomial through ``coords`` at ``target`` (None if two
+    coincide)."""
+    c = np.asarray(coords, dtype=float)
+    diff = c[:, None] - c[None, :] + np.eye(c.size)
+    if np.any(diff == 0):
+        return None
+    return np.prod(np.where(np.eye(c.size, dtype=bool), 1.0, (target - c[None, :]) / diff),
+                   axis=1)
+
+
+def _about_sphere(layout, x, inverse=False):
+    """``x`` with the vertices ``1 .. n - 1`` as polar angle about the cap's centre (in the
+    ``rho`` block) and log of their height above its sphere (in the ``z`` block), the
+    contact-line vertex and the scalars as they are; ``inverse``: back."""
+    blocks, y = layout.blocks, np.array(x, dtype=float)
+    R = y[blocks["R"]][0]
+    centre = y[blocks["h"]][0] - R
+    first, second = y[blocks["rho"]][1:].copy(), y[blocks["z"]].copy()
+    if inverse:
+        radius = R + np.exp(second)
+        y[blocks["rho"]][1:], y[blocks["z"]] = radius * np.sin(first), centre + radius * np.cos(first)
+    else:
+        second -= centre
+        y[blocks["rho"]][1:] = np.arctan2(first, second)
+        y[blocks["z"]] = np.log(np.maximum(np.hypot(first, second) - R, 1e-14 * R))
+    return y
 
 
 def _gel_angle(meniscus_profile, h, R, phi):
