@@ -22,7 +22,9 @@ import numpy as np
 from ..model.params import Params, real_number
 from ..model.solution import ROW_FIELDS, Solution
 from ..solve.api import cached_auto_model, cached_meniscus_model, cached_tea_model
-from ..solve.outcome import foot_vertices
+# the branch checks' rules, named here too (scripts set FEW_FOOT_VERTICES on this module)
+from .branches import ACTIVE_BOUND, DOUBTS, FEW_FOOT_VERTICES, JUMP_TOLERANCE  # noqa: F401
+from .branches import _bounds_changed, _doubt, _lower, _secant_radius, _unresolved  # noqa: F401
 
 MODELS = ("xec", "tea")
 #: parameters a continuation can walk along, and whether its steps are taken in log scale
@@ -145,98 +147,6 @@ def _secant_fraction(predictor, solver) -> float:
     return fraction
 
 
-#: a step whose contact radius misses the full secant's prediction by more than this
-#: (relative), or whose foot the mesh does not resolve (a full profile's note) where that
-#: is in doubt (:func:`_doubt`), is checked against a cold solve at the same point, and the
-#: lower of the two is kept, with a note: near complete wetting the discretised problem has
-#: several minima, and walks of the full profile at k = 30..3000, w = 1.99-1.999, n = 100
-#: ended up to 1e-3 away from the cold solve
-JUMP_TOLERANCE = 0.02
-
-
-def _secant_radius(history, v_next, value_of, axis):
-    """The contact radius the full secant of the last two solutions predicts at ``v_next``."""
-    s0, s1 = history
-    c0, c1 = axis.coord(value_of(s0)), axis.coord(value_of(s1))
-    t = (axis.coord(v_next) - c1) / (c1 - c0)
-    return s1.contact_radius + t * (s1.contact_radius - s0.contact_radius)
-
-
-#: a full profile whose foot spans fewer vertices than this is checked at every step: the
-#: walks of ``scripts/bench/branch_checks.py`` (n = 50-400, w = 1.99-1.999) end on a
-#: higher minimum than the cold solve with no other sign (predictor, bounds) at 12
-#: vertices, and at 13-28 only where a bound or the secant says so
-FEW_FOOT_VERTICES = 13
-#: a bound counts as active when its multiplier exceeds this (IPOPT's interior multipliers
-#: of inactive bounds are ~1e-12 at the steps' barrier parameter)
-ACTIVE_BOUND = 1e-6
-#: why a step is checked against a cold solve (:func:`_doubt`), in the order tried
-DOUBTS = ("jump", "no secant", "few foot vertices", "bounds changed")
-
-
-def _unresolved(sol) -> bool:
-    return any("the foot spans only" in note for note in sol.notes)
-
-
-def _bounds_changed(sol, last) -> bool:
-    """True when a bound became active or inactive since ``last`` (a vertex reached or left
-    the glass: the contact line moved across the mesh)."""
-    if last.x.size != sol.x.size or last.method != sol.method:
-        return True
-    return bool(np.any((np.abs(sol.lam_x) > ACTIVE_BOUND) != (np.abs(last.lam_x) > ACTIVE_BOUND)))
-
-
-def _doubt(sol, history, v, value_of, axis, retried=False) -> str | None:
-    """Why a walk's step may sit on another minimum than the lowest (one of :data:`DOUBTS`),
-    or None when nothing is in doubt.
-
-    * ``"jump"``: the contact radius misses the full secant's prediction by more than
-      :data:`JUMP_TOLERANCE` (predictor and corrector disagree), whatever the foot;
-    * a step whose foot the full profile does not resolve (its note), where the
-      discretised problem may have several minima, only when also
-      ``"no secant"`` (the first step from a cold solve or across a change of method, or
-      a step that failed and was redone: nothing to compare it with),
-      ``"few foot vertices"`` (fewer than :data:`FEW_FOOT_VERTICES`), or
-      ``"bounds changed"`` (the active set of the bounds changed since the last step).
-
-    A resolved foot whose radius follows the secant, and an unresolved one that moves
-    smoothly across a well-meshed foot, are not checked (``Sweep.checks_skipped`` counts
-    the latter)."""
-    same = len(history) == 2 and all(h.method == sol.method for h in history)
-    if same:
-        predicted = _secant_radius(history, v, value_of, axis)
-        if abs(predicted - sol.contact_radius) > JUMP_TOLERANCE * max(sol.contact_radius, 1e-9):
-            return "jump"
-    if not _unresolved(sol):
-        return None
-    if not same or retried:
-        return "no secant"
-    if foot_vertices(sol.profile, sol.h, sol.R) < FEW_FOOT_VERTICES:
-        return "few foot vertices"
-    if _bounds_changed(sol, history[-1]):
-        return "bounds changed"
-    return None
-
-
-def _lower(walk, cold, log):
-    """The lower of a walk's step and a cold solve of the same point, with a note."""
-    if not cold.success:
-        return walk
-    gap = walk.energy - cold.energy
-    if abs(gap) <= 1e-9 * max(1.0, abs(cold.energy)):
-        return walk
-    radii = f"contact radius {walk.contact_radius:.4g} walked, {cold.contact_radius:.4g} cold"
-    if gap > 0:
-        cold.notes.append(f"the walk had settled in another minimum, U higher by {gap:.3g} "
-                          f"({radii}): this cold solve's lower one is taken")
-        log.append(f"k={cold.params.k:g}: walk {gap:.3g} above the cold solve; cold taken")
-        return cold
-    walk.notes.append(f"a cold solve here finds another minimum, U higher by {-gap:.3g} "
-                      f"({radii}): the walk's lower one is kept; the mesh does not tell them "
-                      "apart, refine it")
-    return walk
-
-
 def point_params(vary, value, *, k=None, w=1.95, s=1.0, b=None, b_over_k=3.0, s_gel=None,
                  w_gel=None, s_gf=0.0, bond=0.0, bond_fluid=None) -> Params:
     """The parameters of one point of a walk along ``vary``: the fixed values with
@@ -312,10 +222,10 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
         last four solutions) starts the step from that instead.
     check_branches : bool
         Check a step against a cold solve of the same point where it is in doubt
-        (:func:`_doubt`: its contact radius misses the secant's prediction by more than
-        :data:`JUMP_TOLERANCE`, or its foot is not resolved and the step has no secant,
-        few foot vertices or a change of active bounds), and keep the lower of the two,
-        with a note.  ``Sweep.summary()`` says what the checks cost.
+        (:func:`~xec_nlp.analyse.branches._doubt`: its contact radius misses the
+        secant's prediction by more than :data:`~xec_nlp.analyse.branches.JUMP_TOLERANCE`,
+        or its foot is not resolved and the step has no secant, few foot vertices or a
+        change of active bounds), and keep the lower of the two, with a note.  ``Sweep.summary()`` says what the checks cost.
     on_solution : callable, optional
         Called with each requested point's Solution as soon as it is solved
         (for incremental output).
@@ -410,7 +320,8 @@ def continuation(values, w=1.95, s=1.0, b_over_k=3.0, n=200, model="xec", start=
                 sol = step(v_prev, v, last_good, 0)  # predictor overshot
                 retried = True
             if sweep.checked and sol.success:
-                reason = _doubt(sol, history[-2:], v, value_of, axis, retried)
+                reason = _doubt(sol, history[-2:], v, value_of, axis, retried,
+                                FEW_FOOT_VERTICES)
                 if reason is not None:
                     t0 = time.perf_counter()
                     cold = solve(v, None)
