@@ -139,10 +139,10 @@ def rim_contour(g, obj, level_map):
     h = np.where(rg, g[r0:r1, c0:c1] - np.where(rg, level_map[r0:r1, c0:c1], 0.0),
                  np.where(o, -0.5, 1.0))
     inner = erode(obj, 1)[r0:r1, c0:c1]
-    h = np.where(o, np.where(inner & (h >= 0), -0.5, h), np.maximum(h, 1e-6))
-    contours = ski.measure.find_contours(h, 0.0)
+    full = np.ones(g.shape)                   # (traced on the whole frame: the same last bits)
+    full[r0:r1, c0:c1] = np.where(o, np.where(inner & (h >= 0), -0.5, h), np.maximum(h, 1e-6))
+    contours = ski.measure.find_contours(full, 0.0)
     pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
-    pts = pts + np.array([r0, c0], dtype=float)
     inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
     return pts[inside]
 

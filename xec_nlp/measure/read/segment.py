@@ -207,14 +207,14 @@ def contour_points(g, obj, level):
     ski = _skimage()
     near = dilate(obj, 3)
     rows, cols = g.shape
-    # traced on the box around ``near`` and one pixel of the air beyond (which is all the
-    # air further out is: no crossing of the level there)
+    # the level's crossings lie in the box around ``near`` (the air beyond is all above it);
+    # traced on the whole frame all the same, for the coordinates' last bits
     r0, r1, c0, c1 = bbox(near, pad=1) or (0, rows, 0, cols)
+    comp = np.full(g.shape, max(1.0, level * 2))                       # other objects -> air
     inner = erode(obj, 3)[r0:r1, c0:c1]
-    comp = np.where(near[r0:r1, c0:c1], g[r0:r1, c0:c1], max(1.0, level * 2))   # others -> air
-    comp = np.where(inner, level * 0.5, comp)       # texture, bright spots inside -> object
+    box = np.where(near[r0:r1, c0:c1], g[r0:r1, c0:c1], comp[r0:r1, c0:c1])
+    comp[r0:r1, c0:c1] = np.where(inner, level * 0.5, box)   # texture, bright spots -> object
     contours = ski.measure.find_contours(comp, level)
     pts = np.vstack([c for c in contours if len(c) > 10]) if contours else np.zeros((0, 2))
-    pts = pts + np.array([r0, c0], dtype=float)
     inside = ((pts[:, 0] > 1.5) & (pts[:, 0] < rows - 2.5) & (pts[:, 1] > 1.5) & (pts[:, 1] < cols - 2.5))
     return pts[inside]
