@@ -106,7 +106,19 @@ def residuals(points, sq_weights, theta, profile):
     return sq_weights * d * R0, s, np.sign(p[:, 0])
 
 
-def geometric_jacobian(points, sq_weights, theta, profile, moved=None):
+def projection(points, theta, profile):
+    """The points in the model frame ``q``, their side of the axis, folded ``u``, and
+    :func:`project` of ``u / R0`` onto the model curve with its gradient and feet:
+    ``(q, side, u, d, s, grad, j, t)`` (what :func:`residuals` and
+    :func:`geometric_jacobian` both need)."""
+    R0 = math.exp(theta[2])
+    q = to_model_frame(points, theta)
+    side = np.where(q[:, 0] < 0, -1.0, 1.0)
+    u = np.column_stack([side * q[:, 0], q[:, 1]])
+    return (q, side, u) + project(u / R0, extended(profile), gradient=True, feet=True)
+
+
+def geometric_jacobian(points, sq_weights, theta, profile, moved=None, projected=None):
     """Derivatives of :func:`residuals` with respect to ``log R0, axis, z0, tilt``
     ``(N, 4)``, analytic: the signed distance's gradient (:func:`project`) times how the
     model-frame point moves (its solve is not needed: the curve is the same).
@@ -115,13 +127,11 @@ def geometric_jacobian(points, sq_weights, theta, profile, moved=None):
     parameters (the model's own sensitivities, :meth:`xec_nlp.XECModel.profile_derivatives`);
     then also returns their columns ``{column: (N,)}``: the distance changes by minus
     the gradient times how the foot point moves with the curve (its place on its segment
-    held: the distance is stationary in it)."""
+    held: the distance is stationary in it).  ``projected``: :func:`projection` of the points
+    at ``theta`` when it was computed already."""
     R0 = math.exp(theta[2])
     c, s = math.cos(theta[5]), math.sin(theta[5])
-    q = to_model_frame(points, theta)
-    side = np.where(q[:, 0] < 0, -1.0, 1.0)
-    u = np.column_stack([side * q[:, 0], q[:, 1]])
-    d, _, grad, j, t = project(u / R0, extended(profile), gradient=True, feet=True)
+    q, side, u, d, _, grad, j, t = projected or projection(points, theta, profile)
     gx, gz = side * grad[:, 0], grad[:, 1]            # the gradient in q, through the fold
     cols = [R0 * d - np.sum(grad * u, axis=1),         # log R0: r = R0 d(u / R0)
             -c * gx + s * gz,                          # axis: q moves by (-c, s)
@@ -172,8 +182,18 @@ class Objective:
 
     def __call__(self, theta):
         sol = self.solution(theta[0], theta[1], bond_of(theta))
-        r, s, side = residuals(self.points, self.sq_w, theta, sol.profile)
-        return r, sol, s, side
+        projected = projection(self.points, theta, sol.profile)
+        q, d, s = projected[0], projected[3], projected[4]
+        # kept for the Jacobian at this theta (its geometric columns need the same projection)
+        self.projected = (np.array(theta, dtype=float), sol.profile, projected)
+        return self.sq_w * d * math.exp(theta[2]), sol, s, np.sign(q[:, 0])
+
+    def projection_at(self, theta, profile):
+        """:func:`projection` at ``theta`` onto ``profile`` if the last call made it, else None."""
+        last = getattr(self, "projected", None)
+        if last is not None and last[1] is profile and np.array_equal(last[0], theta):
+            return last[2]
+        return None
 
 
 def solve_at(model, k, w, b_over_k, bond=0.0, warm_start=None):
@@ -231,7 +251,8 @@ def jacobian(obj, theta, r, free=None):
             J[:, j] = (obj(th)[0] - r) / STEPS[j]
         moves = {}
     if np.any(free[2:6]) or moves:
-        geometric, solved = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile, moves)
+        geometric, solved = geometric_jacobian(obj.points, obj.sq_w, theta, sol.profile, moves,
+                                               obj.projection_at(theta, sol.profile))
         J[:, 2:6] = geometric * free[2:6]
         for j, column in solved.items():
             J[:, j] = column
