@@ -1,7 +1,7 @@
 """The pixel work of a side view: grey levels, the dark object, its sub-pixel outline.
 
-Room: *measurement* (images).  The only module that imports scikit-image (the
-optional extra ``[image]``).  Grey levels scaled by their 99.5 percentile;
+Room: *measurement* (images).  With the read stage's other modules, the only use of
+scikit-image (the optional extra ``[image]``).  Grey levels scaled by their 99.5 percentile;
 contrast detected from the top rows (air) unless ``inverted`` is given; uneven
 illumination divided out by a quadratic surface fitted to the air (an inside
 brighter than the air clipped to the air's grey before Otsu's threshold); the dark
