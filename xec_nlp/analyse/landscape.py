@@ -142,27 +142,26 @@ def _kkt_pieces(solution, model):
     E = np.zeros((act.x_rows.size + act.x_fixed.size, nlp.nx))
     E[np.arange(E.shape[0]), np.concatenate([act.x_rows, act.x_fixed]).astype(int)] = 1.0
     A = np.vstack([kkt.J[act.g_rows], E])
-    _check_licq(A)
     return nlp, kkt, p, act, kkt.H, A
 
 
-def _check_licq(A, tol=1e-10):
-    """Raise unless the active constraints' Jacobian has full row rank
-    (Cholesky of ``A A^T``, cheaper than an SVD)."""
-    if not A.shape[0]:
-        return
-    if A.shape[0] > A.shape[1]:
-        raise DegenerateActiveSetError(
-            f"{A.shape[0]} active constraints on {A.shape[1]} variables: LICQ fails")
-    gram = A @ A.T
-    try:
-        diag = np.diag(np.linalg.cholesky(gram)) ** 2
-    except np.linalg.LinAlgError:
-        diag = np.array([0.0, 1.0])
+def _factor(A, tol=1e-10):
+    """A complete QR of the active constraints' ``A^T``: the bases ``Y`` of their rows'
+    span and ``Z`` of their null space, and ``R1`` (``A = R1^T Y^T``).  Raises
+    :class:`DegenerateActiveSetError` unless ``A`` has full row rank (``|R1_ii|^2``, the
+    Cholesky diagonal of ``A A^T``, below ``tol`` of its largest)."""
+    m, nx = A.shape
+    if not m:
+        return np.zeros((nx, 0)), np.eye(nx), np.zeros((0, 0))
+    if m > nx:
+        raise DegenerateActiveSetError(f"{m} active constraints on {nx} variables: LICQ fails")
+    Q, R = np.linalg.qr(A.T, mode="complete")
+    diag = np.diag(R[:m]) ** 2
     if diag.min() < tol * max(diag.max(), 1e-300):
         raise DegenerateActiveSetError(
-            f"the {A.shape[0]} active constraints have a (nearly) rank-deficient Jacobian: "
+            f"the {m} active constraints have a (nearly) rank-deficient Jacobian: "
             "LICQ fails, sensitivities are not defined here")
+    return Q[:, :m], Q[:, m:], R[:m]
 
 
 @dataclass
@@ -224,13 +223,7 @@ def reduced_hessian(solution: Solution, model=None) -> ReducedHessian:
     constraints and active bounds included as equalities)."""
     model = _model_for(solution, model)
     nlp, kkt, p, act, H, A = _kkt_pieces(solution, model)
-    if A.shape[0]:
-        # the null space from a complete QR of A^T (A has full row rank: _check_licq);
-        # an SVD gave the same space at three times the cost
-        Q, _ = np.linalg.qr(A.T, mode="complete")
-        Z = Q[:, A.shape[0]:]
-    else:
-        Z = np.eye(nlp.nx)
+    _, Z, _ = _factor(A)          # (a QR: an SVD gave the same space at three times the cost)
     M = Z.T @ H @ Z
     M = 0.5 * (M + M.T)
     values, vectors = np.linalg.eigh(M)
@@ -250,8 +243,14 @@ def sensitivity(solution: Solution, model=None) -> dict:
     """
     model = _model_for(solution, model)
     nlp, kkt, p, act, H, A = _kkt_pieces(solution, model)
-    dx = _sensitivity.parameter_derivatives(kkt, _sensitivity.active_set(
-        nlp, kkt.g, solution.x, solution.lam_g, solution.lam_x))
+    # the null-space method on the QR of A^T (a quarter of the KKT matrix's LU): A dx = -g_p
+    # fixes dx's part in A's rows, Z^T (H dx + L_xp) = 0 the rest
+    Y, Z, R1 = _factor(A)
+    c = np.zeros((A.shape[0], kkt.L_xp.shape[1]))
+    c[:act.g_rows.size] = kkt.g_p[act.g_rows]
+    dx = Y @ np.linalg.solve(R1.T, -c) if A.shape[0] else np.zeros_like(kkt.L_xp)
+    M = Z.T @ H @ Z
+    dx = dx + Z @ np.linalg.solve(0.5 * (M + M.T), -Z.T @ (kkt.L_xp + H @ dx))
     dU = kkt.L_p
     out = {name: {} for name in OUTPUTS}
     for j, pname in enumerate(nlp.param_names):
