@@ -161,17 +161,14 @@ def report(path, md=None):
     for name in names:
         got = {t: [r["seconds"] for r in records if r["measure"] == name and r["tree"] == t]
                for t in ("old", "new")}
-        old = statistics.median(got["old"]) if got["old"] else float("nan")
-        new = statistics.median(got["new"]) if got["new"] else float("nan")
-        ratio = f"{new / old:.2f}" if got["old"] and got["new"] else ""
-        lines.append(f"| {name} | {old:.3f} | {new:.3f} | {ratio} | "
+        med = {t: statistics.median(v) if v else None for t, v in got.items()}
+        cells = [f"{med[t]:.3f}" if med[t] is not None else "-" for t in ("old", "new")]
+        ratio = f"{med['new'] / med['old']:.2f}" if got["old"] and got["new"] else "-"
+        lines.append(f"| {name} | {cells[0]} | {cells[1]} | {ratio} | "
                      f"{len(got['old'])} / {len(got['new'])} |")
-    text = "\n".join(lines)
-    print(text)
-    if md:
-        from .._shared import markdown_output
-        with markdown_output(md, "scripts.bench.fit_floor"):
-            print(text)
+    from .._shared import markdown_output
+    with markdown_output(md, "scripts.bench.fit_floor"):
+        print("\n".join(lines))
 
 
 def main(argv=None):
