@@ -186,3 +186,16 @@ def test_the_counter_sees_a_build(monkeypatch):
     counter = _Counter(monkeypatch)
     xec_nlp.XECModel(n=24).solve(1.0, 1.8)
     assert counter.calls.get("nlpsol", 0) >= 1 and counter.calls.get("Function", 0) >= 1
+
+
+def test_profile_derivatives_from_several_threads_agree(model):
+    """The KKT blocks' buffer is shared by a model's callers: calls from four threads at
+    once give what one thread alone gives."""
+    import concurrent.futures
+    sols = [model.solve(k, 1.8, b=3.0 * k) for k in (0.5, 2.0, 8.0, 30.0)]
+    alone = [model.profile_derivatives(sol)["k"] for sol in sols]
+    with concurrent.futures.ThreadPoolExecutor(4) as pool:
+        for _ in range(5):
+            together = list(pool.map(lambda sol: model.profile_derivatives(sol)["k"], sols))
+            for a, b in zip(alone, together):
+                assert np.array_equal(a, b)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import sys
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,19 +84,22 @@ class KKTEvaluator:
         for i, arr in enumerate(self._res):
             buffer.set_res(i, memoryview(arr))
         self._buffer = buffer
+        self._lock = threading.Lock()
         self._shapes = [fn.size_out(i) for i in range(fn.n_out())]
         # the nonzeros' rows and columns of H and J, in CasADi's (column-major) order
         self._triplets = [tuple(np.asarray(v, dtype=int) for v in fn.sparsity_out(i).get_triplet())
                           for i in range(2)]
 
     def __call__(self, x, p, lam_g) -> KKTPoint:
-        for arr, value in zip(self._args, (x, p, lam_g)):
-            arr[:] = np.ravel(value)
-        self._evaluate()
-        sparse = [Sparse(self._shapes[i], *self._triplets[i], self._res[i].copy()) for i in range(2)]
-        # CasADi stores dense matrices column by column
-        dense = [res.reshape(shape[::-1]).T.copy()
-                 for res, shape in zip(self._res[2:], self._shapes[2:])]
+        with self._lock:         # one buffer: calls from several threads take turns
+            for arr, value in zip(self._args, (x, p, lam_g)):
+                arr[:] = np.ravel(value)
+            self._evaluate()
+            sparse = [Sparse(self._shapes[i], *self._triplets[i], self._res[i].copy())
+                      for i in range(2)]
+            # CasADi stores dense matrices column by column
+            dense = [res.reshape(shape[::-1]).T.copy()
+                     for res, shape in zip(self._res[2:], self._shapes[2:])]
         return KKTPoint(*sparse, dense[0], dense[1], dense[2].ravel(), dense[3].ravel(),
                         dense[4].ravel())
 
