@@ -71,9 +71,9 @@ def test_profile_derivatives_in_the_bond_number(tight, bond):
 
 
 def test_profile_derivatives_refuse_another_mesh(model):
-    other = xec_nlp.XECModel(n=60).solve(1.0, 1.8)
-    with pytest.raises(ValueError, match="mesh"):
-        model.profile_derivatives(other)
+    for other in (xec_nlp.XECModel(n=60), xec_nlp.XECModel(n=100, grading=0.5)):
+        with pytest.raises(ValueError, match="mesh"):
+            model.profile_derivatives(other.solve(1.0, 1.8))
 
 
 def _edge(model, k=3.0, w=1.8, R0=25.0):

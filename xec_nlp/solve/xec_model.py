@@ -252,7 +252,8 @@ class XECModel:
         model = (self._gravity_model if (gravity or solution.params.gravity) and not self.gravity
                  else self)
         nlp = model.nlp
-        if solution.x.size != nlp.nx or solution.method != "profile":
+        if (solution.x.size != nlp.nx or solution.method != "profile"
+                or solution.grading != self.grading or solution.contact_power != self.contact_power):
             raise ValueError(f"profile_derivatives: the solution is not one of this model's mesh "
                              f"(n = {self.n}, a profile solve)")
         dx, _ = sensitivity.solution_derivatives(nlp, solution, _param_vector(nlp, solution.params),

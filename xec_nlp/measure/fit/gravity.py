@@ -19,7 +19,7 @@ import numpy as np
 
 from ...model.params import STANDARD_GRAVITY, real_number
 from ..edge.contact import contact_angles
-from .objective import BOND_RANGE, MAX_STEP, W_RANGE
+from .objective import BOND_RANGE, LOG_K_RANGE, MAX_STEP, W_RANGE
 
 #: a misfit is gravity's when freeing Bo (one re-solve at the Gauss-Newton Bo) lowers the
 #: squared residuals by at least this share
@@ -114,6 +114,7 @@ def gravity_explains(obj, theta, r, J, free):
     # the Levenberg-Marquardt's own largest step in log R0
     full /= max(abs(full[2]) / MAX_STEP[1], 1.0)
     trial = np.array(theta, dtype=float) + full
+    trial[0] = min(max(trial[0], LOG_K_RANGE[0]), LOG_K_RANGE[1])
     trial[1] = min(max(trial[1], W_RANGE[0]), W_RANGE[1])
     trial[6] = min(max(theta[6] + step[-1], BOND_RANGE[0]), BOND_RANGE[1])
     try:
