@@ -139,10 +139,7 @@ def active_set(solution: Solution, nlp, weak_tol=1e-7, g=None) -> ActiveSet:
 def _kkt_pieces(solution, model):
     nlp, p, kkt = _kkt_point(solution, model)
     act = active_set(solution, nlp, g=kkt.g)
-    E = np.zeros((act.x_rows.size + act.x_fixed.size, nlp.nx))
-    E[np.arange(E.shape[0]), np.concatenate([act.x_rows, act.x_fixed]).astype(int)] = 1.0
-    A = np.vstack([kkt.J[act.g_rows], E])
-    return nlp, kkt, p, act, kkt.H, A
+    return nlp, kkt, p, act, kkt.H, _sensitivity.active_jacobian(kkt, act)
 
 
 def _factor(A, tol=1e-10):
