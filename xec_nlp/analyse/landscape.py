@@ -126,7 +126,7 @@ def active_set(solution: Solution, nlp, weak_tol=1e-7, g=None) -> ActiveSet:
     """
     if g is None:
         p = _param_vector(nlp, solution.params)
-        g = _sensitivity.evaluator(nlp)(solution.x, p, solution.lam_g).g
+        g = _sensitivity.evaluator(nlp, None)(solution.x, p, solution.lam_g).g
     act = _sensitivity.active_set(nlp, g, solution.x, solution.lam_g, solution.lam_x, weak_tol)
     if act.degenerate:
         raise DegenerateActiveSetError(

@@ -104,9 +104,14 @@ class KKTEvaluator:
                         dense[4].ravel())
 
 
-def evaluator(nlp, hessian: str = "auto") -> KKTEvaluator:
-    """The :class:`KKTEvaluator` of ``nlp`` (one per NLP and Hessian mode, kept with it)."""
+def evaluator(nlp, hessian: str | None = "auto") -> KKTEvaluator:
+    """The :class:`KKTEvaluator` of ``nlp`` (one per NLP and Hessian mode, kept with it);
+    ``hessian`` None: whichever the NLP has already (its model built one), else ``"auto"``."""
     cache = nlp.__dict__.setdefault("_kkt_evaluators", {})
+    if hessian is None:
+        if cache:
+            return next(iter(cache.values()))
+        hessian = "auto"
     if hessian not in cache:
         cache[hessian] = KKTEvaluator(nlp, hessian)
         _threads.warm()
@@ -187,18 +192,16 @@ def _sparse_kkt(kkt: KKTPoint, act: ActiveSet, size):
     return sparse.csc_matrix((vals, (rows, cols)), shape=(size, size))
 
 
-def parameter_derivatives(kkt: KKTPoint, act: ActiveSet, columns=None) -> np.ndarray:
-    """``d x* / d p`` ``(nx, len(columns))`` (all of ``p`` by default) by the implicit
-    function theorem (module docs): a sparse LU (SciPy's SuperLU) where SciPy is
+def parameter_derivatives(kkt: KKTPoint, act: ActiveSet) -> np.ndarray:
+    """``d x* / d p`` ``(nx, len(p))`` by the implicit function theorem (module docs): a sparse LU (SciPy's SuperLU) where SciPy is
     installed, else a dense solve.  Raises ``numpy.linalg.LinAlgError`` when the KKT
     matrix is singular (the active constraints' Jacobian rank deficient, or the reduced
     Hessian not positive definite: not a strict minimum)."""
-    cols = slice(None) if columns is None else list(columns)
     nx = kkt.H_sparse.shape[0]
     m = act.g_rows.size + act.x_rows.size + act.x_fixed.size
-    rhs = np.zeros((nx + m, kkt.L_xp[:, cols].shape[1]))
-    rhs[:nx] = -kkt.L_xp[:, cols]
-    rhs[nx:nx + act.g_rows.size] = -kkt.g_p[act.g_rows][:, cols]
+    rhs = np.zeros((nx + m, kkt.L_xp.shape[1]))
+    rhs[:nx] = -kkt.L_xp
+    rhs[nx:nx + act.g_rows.size] = -kkt.g_p[act.g_rows]
     K = _sparse_kkt(kkt, act, nx + m)
     if K is not None:
         from scipy.sparse.linalg import splu
@@ -216,9 +219,8 @@ def parameter_derivatives(kkt: KKTPoint, act: ActiveSet, columns=None) -> np.nda
     return dx
 
 
-def solution_derivatives(nlp, solution, p, hessian: str = "auto", columns=None):
-    """``d x* / d p`` at ``solution`` (a solve of ``nlp`` at parameter vector ``p``) and
-    the :class:`ActiveSet` it was taken on."""
+def solution_derivatives(nlp, solution, p, hessian: str = "auto") -> np.ndarray:
+    """``d x* / d p`` at ``solution`` (a solve of ``nlp`` at parameter vector ``p``)."""
     kkt = evaluator(nlp, hessian)(solution.x, p, solution.lam_g)
     act = active_set(nlp, kkt.g, solution.x, solution.lam_g, solution.lam_x)
-    return parameter_derivatives(kkt, act, columns), act
+    return parameter_derivatives(kkt, act)

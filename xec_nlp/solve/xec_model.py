@@ -256,7 +256,7 @@ class XECModel:
                 or solution.grading != self.grading or solution.contact_power != self.contact_power):
             raise ValueError(f"profile_derivatives: the solution is not one of this model's mesh "
                              f"(n = {self.n}, a profile solve)")
-        dx, _ = sensitivity.solution_derivatives(nlp, solution, _param_vector(nlp, solution.params),
+        dx = sensitivity.solution_derivatives(nlp, solution, _param_vector(nlp, solution.params),
                                                  model.hessian)
         return {name: nlp.profile(dx[:, j]) for j, name in enumerate(nlp.param_names)}
 
