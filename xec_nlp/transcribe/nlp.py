@@ -134,7 +134,8 @@ class NLP:
     areas: ca.Function | None = None
 
     def __getattr__(self, name):  # kind, n, blocks, g_blocks, fractions, nx, scalar, profile
-        if name in ("layout", "_derivatives", "_kkt_blocks", "hessian_split", "areas"):
+        if name in ("layout", "_derivatives", "_kkt_blocks", "_grad_f_expr", "hessian_split",
+                    "areas"):
             raise AttributeError(name)
         return getattr(self.layout, name)
 
@@ -160,7 +161,7 @@ class NLP:
         blocks = list(self.g_blocks.values())
         jac = ca.vertcat(*[ca.jacobian(g[sl], x) for sl in blocks])
         jac_g = ca.Function("jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-        grad_f = ca.Function("grad_f", [x, p], [self.f, ca.gradient(self.f, x)], ["x", "p"],
+        grad_f = ca.Function("grad_f", [x, p], [self.f, self._grad_f_x], ["x", "p"],
                              ["f", "grad_f_x"])
         split = self.hessian_split
         compiled = (kernels.compiled_kernels(moment=split[2].n_out() > 1)
@@ -186,6 +187,14 @@ class NLP:
         cache[mode] = {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
         return cache[mode]
 
+    @property
+    def _grad_f_x(self) -> ca.SX:
+        """``grad_x f`` as an SX expression, taken once (``nlpsol``'s gradient and the KKT
+        blocks share it)."""
+        if "_grad_f_expr" not in self.__dict__:
+            self.__dict__["_grad_f_expr"] = ca.gradient(self.f, self.x)
+        return self.__dict__["_grad_f_expr"]
+
     def kkt_blocks(self, hessian: str = "auto") -> ca.Function:
         """The blocks of the KKT system at a point, one Function (built once per
         ``hessian`` mode, from the same derivative Functions ``nlpsol`` is handed):
@@ -204,10 +213,19 @@ class NLP:
             g, J = der["jac_g"](X, P)
             f, grad_f = der["grad_f"](X, P)
             triu = der["hess_lag"](X, P, 1.0, LG)
-            grad_L = grad_f + ca.mtimes(J.T, LG)
-            lag = f + ca.dot(LG, g)
+            if ca.depends_on(self.g, self.p):
+                grad_L = grad_f + ca.mtimes(J.T, LG)
+                lag = f + ca.dot(LG, g)
+                L_xp, g_p, L_p = ca.jacobian(grad_L, P), ca.jacobian(g, P), ca.jacobian(lag, P).T
+            else:
+                # constraints that do not see p (every transcription of the paper's terms):
+                # d grad_x L / d p is d grad f / d p, taken on f's own graph (differentiating
+                # the derivative Functions cost 0.27 s at n = 200, this 0.04 s)
+                f_p = ca.Function("f_p", [self.x, self.p], [ca.jacobian(self._grad_f_x, self.p),
+                                                            ca.gradient(self.f, self.p)])
+                (L_xp, L_p), g_p = f_p(X, P), ca.MX(self.g.numel(), self.p.numel())
             outs = [triu + ca.triu(triu, False).T, J] + [ca.densify(o) for o in (
-                ca.jacobian(grad_L, P), ca.jacobian(g, P), g, grad_f, ca.jacobian(lag, P).T)]
+                L_xp, g_p, g, grad_f, L_p)]
             cache[mode] = ca.Function("kkt_blocks", [X, P, LG], outs, ["x", "p", "lam_g"],
                                       ["H", "J", "L_xp", "g_p", "g", "grad_f", "L_p"])
         return cache[mode]
